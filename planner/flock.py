@@ -41,7 +41,6 @@ method alike.
 from __future__ import annotations
 
 import dataclasses
-import numbers
 import sys
 import time as _time
 from collections.abc import Callable, Sequence
@@ -51,7 +50,13 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from primitives._validate import finite_array
+from primitives._validate import (
+    finite_array,
+    integer_at_least,
+    nonnegative_scalar,
+    optional_positive,
+    positive_scalar,
+)
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import FEASIBILITY_ATOL, TIME_ATOL
 from primitives.trajectory import Trajectory
@@ -107,28 +112,8 @@ HERMITE_PIECES: int = 8
 # ---------------------------------------------------------------------------------------
 # configuration
 # ---------------------------------------------------------------------------------------
-def _int(name: str, value, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    if int(value) < low:
-        raise ValueError(f"{name} must be >= {low}, got {value!r}")
-    return int(value)
-
-
-def _real(name: str, value, *, positive: bool = True, optional: bool = False):
-    if value is None and optional:
-        return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    out = float(value)
-    if not np.isfinite(out) or (out <= 0.0 if positive else out < 0.0):
-        bound = "> 0" if positive else ">= 0"
-        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
-    return out
-
-
 def _spread(name: str, value, high: float) -> float:
-    out = _real(name, value, positive=False)
+    out = nonnegative_scalar(name, value)
     if out > high:
         raise ValueError(f"{name} must be <= {high!r}, got {value!r}")
     return out
@@ -206,16 +191,16 @@ class FlockConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "n", _int("n", self.n, 2))
-        k = _int("k", self.k, 1)
+        set_(self, "n", integer_at_least("n", self.n, 2))
+        k = integer_at_least("k", self.k, 1)
         if k >= self.n:
             raise ValueError(f"k must be < n = {self.n}, got {self.k!r}")
         set_(self, "k", k)
         for name in ("R", "D", "horizon", "replan_period", "duration"):
-            set_(self, name, _real(name, getattr(self, name)))
-        set_(self, "alpha", _real("alpha", self.alpha, positive=False))
+            set_(self, name, positive_scalar(name, getattr(self, name)))
+        set_(self, "alpha", nonnegative_scalar("alpha", self.alpha))
         for name in ("v_max", "u_max", "dt"):
-            set_(self, name, _real(name, getattr(self, name), optional=True))
+            set_(self, name, optional_positive(name, getattr(self, name)))
         if self.replan_period > self.horizon:
             raise ValueError(f"replan_period must be <= horizon = {self.horizon!r}, got "
                              f"{self.replan_period!r}")
@@ -225,10 +210,10 @@ class FlockConfig:
         set_(self, "policy", _choice("policy", self.policy, POLICIES))
         set_(self, "order", _choice("order", self.order, ORDERS))
         set_(self, "topology", _choice("topology", self.topology, TOPOLOGIES))
-        set_(self, "seed", _int("seed", self.seed, 0))
+        set_(self, "seed", integer_at_least("seed", self.seed, 0))
         set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))
         set_(self, "speed_spread", _spread("speed_spread", self.speed_spread, INITIAL_SPEED))
-        set_(self, "grid_spacing", _real("grid_spacing", self.grid_spacing))
+        set_(self, "grid_spacing", positive_scalar("grid_spacing", self.grid_spacing))
         if self.initial is not None:
             try:
                 pos, vel = self.initial
@@ -316,13 +301,13 @@ def initial_flock(n: int, R: float, D: float, *, seed: int = 0, v_max: float | N
     -------
     positions, velocities : arrays, shape (n, 2)
     """
-    n = _int("n", n, 1)
-    R = _real("R", R)
-    D = _real("D", D)
+    n = integer_at_least("n", n, 1)
+    R = positive_scalar("R", R)
+    D = positive_scalar("D", D)
     heading_spread = _spread("heading_spread", heading_spread, np.pi)
     speed_spread = _spread("speed_spread", speed_spread, INITIAL_SPEED)
-    rng = np.random.default_rng(_int("seed", seed, 0))
-    grid_spacing = _real("grid_spacing", grid_spacing)
+    rng = np.random.default_rng(integer_at_least("seed", seed, 0))
+    grid_spacing = positive_scalar("grid_spacing", grid_spacing)
     spacing = max(2.0 * R / (1.0 - 2.0 * GRID_JITTER) * 1.0001, min(grid_spacing * R, D / 1.5))
     cols = int(np.ceil(np.sqrt(n)))
     idx = np.arange(n)

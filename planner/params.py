@@ -8,28 +8,16 @@ task constraint, the optional speed and control limits, and the default planning
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
-import numpy as np
+from primitives._validate import (
+    integer_at_least,
+    nonnegative_scalar,
+    optional_positive,
+    positive_scalar,
+)
 
 __all__ = ["Params"]
-
-
-def _real(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    out = float(value)
-    if not np.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return out
-
-
-def _positive(name: str, value) -> float:
-    out = _real(name, value)
-    if out <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,22 +57,13 @@ class Params:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, "R", _positive("R", self.R))
-        set_(self, "D", _positive("D", self.D))
-        if isinstance(self.k, bool) or not isinstance(self.k, numbers.Integral):
-            raise TypeError(f"k must be an integer, got {self.k!r}")
-        if int(self.k) < 1:
-            raise ValueError(f"k must be >= 1, got {self.k!r}")
-        set_(self, "k", int(self.k))
-        alpha = _real("alpha", self.alpha)
-        if alpha < 0.0:
-            raise ValueError(f"alpha must be >= 0, got {self.alpha!r}")
-        set_(self, "alpha", alpha)
+        set_(self, "R", positive_scalar("R", self.R))
+        set_(self, "D", positive_scalar("D", self.D))
+        set_(self, "k", integer_at_least("k", self.k, 1))
+        set_(self, "alpha", nonnegative_scalar("alpha", self.alpha))
         for name in ("v_max", "u_max"):
-            value = getattr(self, name)
-            if value is not None:
-                set_(self, name, _positive(name, value))
-        set_(self, "horizon", _positive("horizon", self.horizon))
+            set_(self, name, optional_positive(name, getattr(self, name)))
+        set_(self, "horizon", positive_scalar("horizon", self.horizon))
         if self.k == 1 and self.D < 2.0 * self.R:
             raise ValueError(f"D must be >= 2R when k == 1 (the centre is the neighbour), got "
                              f"D={self.D!r}, R={self.R!r}")

@@ -10,21 +10,27 @@ import numbers
 
 import numpy as np
 
-__all__ = ["finite_scalar", "finite_array", "finite_view", "positive_scalar",
-           "nonnegative_scalar", "interval"]
+__all__ = ["describe", "finite_scalar", "finite_array", "finite_view", "positive_scalar",
+           "nonnegative_scalar", "optional_positive", "integer_at_least", "interval"]
 
 
-def _describe(value) -> str:
+def describe(value) -> str:
+    """Short ``repr`` of ``value`` for an error message."""
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 
 
 def finite_scalar(name: str, value) -> float:
-    """Return ``value`` as a finite Python float or raise naming ``name``."""
+    """Return ``value`` as a finite Python float or raise naming ``name``.
+
+    Accepts Python and NumPy reals and 0-d real arrays; ``bool``, complex, strings and
+    arrays with more than one element are a ``TypeError``, non-finite values a ``ValueError``.
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
-        arr = np.asarray(value)
-        if arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number):
-            raise TypeError(f"{name} must be a real number, got {_describe(value)}")
+        arr = None if isinstance(value, str | bytes) else np.asarray(value)
+        if (arr is None or arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number)
+                or np.issubdtype(arr.dtype, np.complexfloating) or arr.dtype == bool):
+            raise TypeError(f"{name} must be a real number, got {describe(value)}")
         value = arr.item()
     out = float(value)
     if not np.isfinite(out):
@@ -33,6 +39,7 @@ def finite_scalar(name: str, value) -> float:
 
 
 def positive_scalar(name: str, value) -> float:
+    """Finite float ``> 0``."""
     out = finite_scalar(name, value)
     if out <= 0.0:
         raise ValueError(f"{name} must be > 0, got {out!r}")
@@ -40,9 +47,25 @@ def positive_scalar(name: str, value) -> float:
 
 
 def nonnegative_scalar(name: str, value) -> float:
+    """Finite float ``>= 0``."""
     out = finite_scalar(name, value)
     if out < 0.0:
         raise ValueError(f"{name} must be >= 0, got {out!r}")
+    return out
+
+
+def optional_positive(name: str, value) -> float | None:
+    """``None`` (no limit) or a finite float ``> 0``."""
+    return None if value is None else positive_scalar(name, value)
+
+
+def integer_at_least(name: str, value, low: int) -> int:
+    """Python int ``>= low`` (``bool`` is not an integer here)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {describe(value)}")
+    out = int(value)
+    if out < low:
+        raise ValueError(f"{name} must be >= {low}, got {out!r}")
     return out
 
 
@@ -52,7 +75,7 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real array, got {_describe(value)}") from exc
+        raise TypeError(f"{name} must be a real array, got {describe(value)}") from exc
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
     if last is not None and (arr.ndim == 0 or arr.shape[-1] != last):
@@ -60,7 +83,7 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
     if shape is not None and arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got shape {arr.shape}")
     if arr.size and not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {_describe(value)}")
+        raise ValueError(f"{name} must be finite, got {describe(value)}")
     return arr
 
 
@@ -70,9 +93,9 @@ def finite_view(name: str, value) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real array, got {_describe(value)}") from exc
+        raise TypeError(f"{name} must be a real array, got {describe(value)}") from exc
     if arr.size and not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be finite, got {_describe(value)}")
+        raise ValueError(f"{name} must be finite, got {describe(value)}")
     return arr
 
 

@@ -21,12 +21,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from planner.baselines._limits import clip_controls
-from planner.baselines._validation import (
-    flock_state,
-    neighbour_indices,
-    optional_positive,
-    positive_scalar,
-)
+from planner.baselines._validation import flock_state, neighbour_indices
+from primitives._validate import optional_positive, positive_scalar
 
 __all__ = ["BaselineController"]
 

@@ -1,78 +1,22 @@
-"""Validation of the parameters and flock arrays shared by the baseline controllers.
+"""Validation of the flock arrays shared by the baseline controllers.
 
-Public constructors and methods validate with these helpers; every error message names the
-argument (or dataclass field) and the offending value, so a wrong call is diagnosed from the
-message alone.
+Scalar parameters are checked with the library's shared validators
+(:mod:`primitives._validate`); every error message names
+the argument (or dataclass field) and the offending value, so a wrong call is diagnosed from
+the message alone.
 """
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
+from primitives._validate import describe
+
 __all__ = [
-    "describe",
-    "real_scalar",
-    "positive_scalar",
-    "nonnegative_scalar",
-    "optional_positive",
-    "integer_at_least",
     "flock_state",
     "neighbour_indices",
     "controls_like",
 ]
-
-
-def describe(value) -> str:
-    """Short ``repr`` of ``value`` for an error message."""
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
-def real_scalar(name: str, value) -> float:
-    """Return ``value`` as a finite float or raise ``TypeError``/``ValueError`` naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        arr = np.asarray(value) if not isinstance(value, str | bytes) else None
-        if arr is None or arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number) \
-                or np.issubdtype(arr.dtype, np.complexfloating) or arr.dtype == bool:
-            raise TypeError(f"{name} must be a real number, got {name}={describe(value)}")
-        value = arr.item()
-    out = float(value)
-    if not np.isfinite(out):
-        raise ValueError(f"{name} must be finite, got {name}={out!r}")
-    return out
-
-
-def positive_scalar(name: str, value) -> float:
-    """Finite float ``> 0``."""
-    out = real_scalar(name, value)
-    if out <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {name}={out!r}")
-    return out
-
-
-def nonnegative_scalar(name: str, value) -> float:
-    """Finite float ``>= 0``."""
-    out = real_scalar(name, value)
-    if out < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {name}={out!r}")
-    return out
-
-
-def optional_positive(name: str, value) -> float | None:
-    """``None`` (no limit) or a finite float ``> 0``."""
-    return None if value is None else positive_scalar(name, value)
-
-
-def integer_at_least(name: str, value, low: int) -> int:
-    """Python int ``>= low``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {name}={describe(value)}")
-    out = int(value)
-    if out < low:
-        raise ValueError(f"{name} must be >= {low}, got {name}={out!r}")
-    return out
 
 
 def _float_array(name: str, value) -> np.ndarray:

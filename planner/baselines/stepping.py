@@ -35,12 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baselines._limits import LIMIT_RTOL, clip_controls
-from planner.baselines._validation import (
-    controls_like,
-    flock_state,
-    optional_positive,
-    positive_scalar,
-)
+from planner.baselines._validation import controls_like, flock_state
+from primitives._validate import optional_positive, positive_scalar
 
 __all__ = ["ZOHStep", "applied_controls", "zoh_step", "zoh_coefficients"]
 
