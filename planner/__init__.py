@@ -7,14 +7,9 @@ and the command line.
 
 from . import metrics, neighbourhoods
 from .batched import plan_many
-from .flock import (
-    FlockConfig,
-    HybridPlanner,
-    PlanningController,
-    ReactiveController,
-    initial_flock,
-    simulate,
-)
+from .controllers import HybridPlanner, PlanningController, ReactiveController
+from .flock import simulate
+from .flock_config import FlockConfig, initial_flock
 from .hybrid import plan
 from .metrics import compute_metrics
 from .params import Params

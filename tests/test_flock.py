@@ -303,10 +303,6 @@ def test_progress_line_on_stderr(capsys, monkeypatch):
 
 
 def test_default_controller_is_the_hybrid_planner():
-    if F._planner_plan() is None:
-        with pytest.raises(RuntimeError, match="planner.plan is not available"):
-            simulate(small(duration=0.5))
-        pytest.skip("planner.plan is not in this tree yet")
     res = simulate(small(n=3, k=1, duration=0.5))  # one round of three plans
     assert res.config["controller"] == "HybridPlanner"
     assert res.metrics["collisions"] == 0

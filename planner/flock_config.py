@@ -1,0 +1,264 @@
+"""The flock simulation's configuration: :class:`FlockConfig` and the seeded initial flock.
+
+Every field is validated when the record is made (messages name the field and the value);
+:meth:`FlockConfig.params` gives the single-boid :class:`planner.params.Params` the planner
+uses, and :func:`initial_flock` the seeded starting state when ``initial`` is not given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from primitives._validate import (
+    finite_array,
+    integer_at_least,
+    nonnegative_scalar,
+    optional_positive,
+    positive_scalar,
+)
+
+__all__ = [
+    "POLICIES",
+    "ORDERS",
+    "TOPOLOGIES",
+    "SAMPLES_PER_REPLAN",
+    "GRID_SPACING",
+    "GRID_JITTER",
+    "INITIAL_SPEED",
+    "HEADING_SPREAD",
+    "SPEED_SPREAD",
+    "FlockConfig",
+    "initial_flock",
+]
+
+POLICIES: tuple[str, ...] = ("event", "periodic")
+ORDERS: tuple[str, ...] = ("sequential", "asynchronous")
+TOPOLOGIES: tuple[str, ...] = ("knn", "fixed")
+
+#: Default sample (and sensing, and zero-order-hold) step: ``replan_period / SAMPLES_PER_REPLAN``.
+SAMPLES_PER_REPLAN: int = 4
+
+#: Default initial grid spacing in units of R (at least what keeps jittered neighbours from
+#: overlapping, at most D / 1.5).
+GRID_SPACING: float = 3.0
+#: Jitter of the initial grid, as a fraction of the spacing (uniform in each coordinate).
+GRID_JITTER: float = 0.1
+#: Mean initial speed (m/s), reduced to half of v_max when that is smaller.
+INITIAL_SPEED: float = 1.0
+#: Spread of the initial headings around the common one (radians, uniform +-).
+HEADING_SPREAD: float = 0.5
+#: Spread of the initial speeds around ``INITIAL_SPEED`` (m/s, uniform +-).
+SPEED_SPREAD: float = 0.0
+
+
+def _spread(name: str, value, high: float) -> float:
+    out = nonnegative_scalar(name, value)
+    if out > high:
+        raise ValueError(f"{name} must be <= {high!r}, got {value!r}")
+    return out
+
+
+def _choice(name: str, value, options: tuple[str, ...]) -> str:
+    if value not in options:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, options))}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class FlockConfig:
+    """A validated flock scenario.
+
+    Parameters
+    ----------
+    n : int
+        Number of boids, ``n >= 2``.
+    k : int
+        Neighbourhood size, ``1 <= k < n``.
+    R, D : float
+        Boid radius and flocking radius, ``> 0``.
+    alpha : float
+        Slack weight of the soft task constraint, ``>= 0``.
+    v_max, u_max : float or None
+        Speed and control limits (``None`` = unlimited).
+    horizon : float
+        Planning horizon (s).
+    replan_period : float
+        Longest time between two plans of a boid, ``0 < replan_period <= horizon``.
+    policy : {"event", "periodic"}
+    order : {"sequential", "asynchronous"}
+    topology : {"knn", "fixed"}
+    duration : float
+        Simulated time (s).
+    dt : float or None
+        Sample, sensing and zero-order-hold step, ``<= replan_period`` (default
+        ``replan_period / SAMPLES_PER_REPLAN``).
+    seed : int
+        Seed of the random initial flock and of the asynchronous phases.
+    heading_spread : float
+        Initial headings are a common random direction plus a uniform spread of
+        +-``heading_spread`` radians, ``0 <= heading_spread <= pi``.
+    speed_spread : float
+        Initial speeds are uniform in ``INITIAL_SPEED +- speed_spread`` (m/s),
+        ``0 <= speed_spread <= INITIAL_SPEED`` (scaled down with ``v_max``, see
+        :func:`initial_flock`).
+    grid_spacing : float
+        Initial grid spacing in units of R (see :func:`initial_flock`), ``> 0``.
+    initial : (positions, velocities) or None
+        Initial state, two arrays of shape (n, d); default :func:`initial_flock`, and then
+        ``heading_spread`` and ``speed_spread`` are ignored.
+    """
+
+    n: int
+    k: int
+    R: float
+    D: float
+    alpha: float = 10.0
+    v_max: float | None = None
+    u_max: float | None = None
+    horizon: float = 2.0
+    replan_period: float = 0.5
+    policy: str = "event"
+    order: str = "sequential"
+    topology: str = "knn"
+    duration: float = 10.0
+    dt: float | None = None
+    seed: int = 0
+    heading_spread: float = HEADING_SPREAD
+    speed_spread: float = SPEED_SPREAD
+    grid_spacing: float = GRID_SPACING
+    initial: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "n", integer_at_least("n", self.n, 2))
+        k = integer_at_least("k", self.k, 1)
+        if k >= self.n:
+            raise ValueError(f"k must be < n = {self.n}, got {self.k!r}")
+        set_(self, "k", k)
+        for name in ("R", "D", "horizon", "replan_period", "duration"):
+            set_(self, name, positive_scalar(name, getattr(self, name)))
+        set_(self, "alpha", nonnegative_scalar("alpha", self.alpha))
+        for name in ("v_max", "u_max", "dt"):
+            set_(self, name, optional_positive(name, getattr(self, name)))
+        if self.replan_period > self.horizon:
+            raise ValueError(f"replan_period must be <= horizon = {self.horizon!r}, got "
+                             f"{self.replan_period!r}")
+        if self.dt is not None and self.dt > self.replan_period:
+            raise ValueError(f"dt must be <= replan_period = {self.replan_period!r}, got "
+                             f"{self.dt!r}")
+        set_(self, "policy", _choice("policy", self.policy, POLICIES))
+        set_(self, "order", _choice("order", self.order, ORDERS))
+        set_(self, "topology", _choice("topology", self.topology, TOPOLOGIES))
+        set_(self, "seed", integer_at_least("seed", self.seed, 0))
+        set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))
+        set_(self, "speed_spread", _spread("speed_spread", self.speed_spread, INITIAL_SPEED))
+        set_(self, "grid_spacing", positive_scalar("grid_spacing", self.grid_spacing))
+        if self.initial is not None:
+            try:
+                pos, vel = self.initial
+            except (TypeError, ValueError) as exc:
+                raise TypeError(f"initial must be a (positions, velocities) pair, got "
+                                f"{type(self.initial).__name__}") from exc
+            p = finite_array("initial positions", pos, ndim=2)
+            if p.shape[0] != self.n:
+                raise ValueError(f"initial positions must have shape ({self.n}, d), got "
+                                 f"shape {p.shape}")
+            v = finite_array("initial velocities", vel, shape=p.shape)
+            if self.v_max is not None:
+                speed = np.linalg.norm(v, axis=1)
+                if np.any(speed > self.v_max * (1 + 1e-12)):
+                    i = int(np.argmax(speed))
+                    raise ValueError(f"initial velocities must satisfy |v_i| <= v_max = "
+                                     f"{self.v_max!r}, got |v_{i}| = {speed[i]!r}")
+            p.flags.writeable = False
+            v.flags.writeable = False
+            set_(self, "initial", (p, v))
+
+    @classmethod
+    def default(cls) -> FlockConfig:
+        """The default scenario: a flock that starts in velocity disagreement.
+
+        20 boids, k = 6, R = 0.25, D = 1.5, 10 s, on a grid of spacing 4R (2R between
+        neighbouring discs), headings spread over +-60 degrees and speeds over 0.5 .. 1.5
+        m/s (initial polarization about 0.84); slack weight alpha = 10, event replanning
+        every 0.5 s at most over a 2 s horizon, sequential colour batches, k-NN topology.
+        Over seeds 0-19 it ends at polarization 0.95 on average without a collision
+        (docs/flock.md).
+        """
+        return cls(n=20, k=6, R=0.25, D=1.5, heading_spread=np.pi / 3, speed_spread=0.5,
+                   grid_spacing=4.0, duration=10.0)
+
+    @property
+    def step(self) -> float:
+        """The sample step actually used (``dt`` or its default)."""
+        return self.dt if self.dt is not None else self.replan_period / SAMPLES_PER_REPLAN
+
+    def params(self):
+        """The planner's :class:`planner.params.Params` for this scenario."""
+        from .params import Params
+
+        return Params(R=self.R, D=self.D, k=self.k, alpha=self.alpha, v_max=self.v_max,
+                      u_max=self.u_max, horizon=self.horizon)
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable fields (``initial`` as nested lists or ``None``)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.initial is not None:
+            out["initial"] = [self.initial[0].tolist(), self.initial[1].tolist()]
+        return out
+
+
+def initial_flock(n: int, R: float, D: float, *, seed: int = 0, v_max: float | None = None,
+                  heading_spread: float = HEADING_SPREAD, speed_spread: float = SPEED_SPREAD,
+                  grid_spacing: float = GRID_SPACING) -> tuple[np.ndarray, np.ndarray]:
+    """A seeded random flock without overlaps, tight enough that g_i <= 0 for most boids.
+
+    The boids sit on a square grid, filled row by row and centred at the origin, of spacing
+    ``s = max(s_min, min(grid_spacing * R, D / 1.5))`` with ``s_min`` just above
+    ``2R / (1 - 2 * GRID_JITTER)``, so that a uniform jitter of ``GRID_JITTER * s`` per
+    coordinate keeps every pair more than ``2R`` apart. With ``D`` well above the spacing
+    (about ``D >= 4R``) most boids start with g_i <= 0; with ``D`` close to ``2R`` the
+    boids on the rim of the grid do not. Headings are a random common direction plus a
+    uniform spread of +-``heading_spread``; speeds are uniform in
+    ``INITIAL_SPEED +- speed_spread``, all scaled down so that the fastest is at most
+    ``v_max / 2``.
+
+    Parameters
+    ----------
+    n : int
+    R, D : float
+    seed : int
+    v_max : float or None
+    heading_spread : float
+        Radians, ``0 <= heading_spread <= pi``.
+    speed_spread : float
+        m/s, ``0 <= speed_spread <= INITIAL_SPEED``.
+    grid_spacing : float
+        Preferred spacing in units of R, ``> 0`` (default :data:`GRID_SPACING`).
+
+    Returns
+    -------
+    positions, velocities : arrays, shape (n, 2)
+    """
+    n = integer_at_least("n", n, 1)
+    R = positive_scalar("R", R)
+    D = positive_scalar("D", D)
+    heading_spread = _spread("heading_spread", heading_spread, np.pi)
+    speed_spread = _spread("speed_spread", speed_spread, INITIAL_SPEED)
+    rng = np.random.default_rng(integer_at_least("seed", seed, 0))
+    grid_spacing = positive_scalar("grid_spacing", grid_spacing)
+    spacing = max(2.0 * R / (1.0 - 2.0 * GRID_JITTER) * 1.0001, min(grid_spacing * R, D / 1.5))
+    cols = int(np.ceil(np.sqrt(n)))
+    idx = np.arange(n)
+    grid = np.stack([idx % cols, idx // cols], axis=1).astype(float) * spacing
+    grid -= grid.mean(axis=0)
+    pos = grid + rng.uniform(-GRID_JITTER, GRID_JITTER, size=(n, 2)) * spacing
+    heading = rng.uniform(0.0, 2.0 * np.pi) + rng.uniform(-heading_spread, heading_spread, n)
+    speed = INITIAL_SPEED + rng.uniform(-speed_spread, speed_spread, n)
+    if v_max is not None:
+        speed = speed * min(1.0, 0.5 * v_max / (INITIAL_SPEED + speed_spread))
+    vel = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
+    return pos, vel

@@ -1,0 +1,351 @@
+"""Many boids' plans as padded arrays of polynomial pieces, and exact queries on them.
+
+The flock loop keeps every boid's latest plan in one :class:`PlanStore` (breaks and local
+coefficients, padded, with a coast to ``inf`` after each plan and a version per boid) and
+cuts the plans of many boids to one interval at once (:class:`Windows`), forms weighted
+sums of them on the union of their breakpoints (a neighbourhood centre, a relative
+motion), and finds the exact extremes of ``|x|^2`` on every row (companion eigenvalues of
+the derivative, batched by degree). A plan that is not polynomial (an exponential slack
+arc) is recorded as quintic Hermite pieces.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from primitives.arcs import PolynomialArc
+from primitives.tolerances import TIME_ATOL
+from primitives.trajectory import Trajectory
+
+__all__ = [
+    "HERMITE_PIECES",
+    "Pieces",
+    "PlanStore",
+    "Windows",
+    "trajectory_pieces",
+    "concat_pieces",
+    "pieces_trajectory",
+    "segment_min",
+]
+
+#: An arc that is not polynomial (e.g. an exponential slack arc) is recorded as this many
+#: quintic Hermite pieces (position, velocity and control matched at their ends).
+HERMITE_PIECES: int = 8
+
+Pieces = tuple[np.ndarray, np.ndarray]
+
+
+def _hermitetrajectory_pieces(arc, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quintic Hermite interpolant of a non-polynomial arc (p, v, u matched at the ends)."""
+    breaks = np.linspace(arc.t0, arc.t1, pieces + 1)
+    p, v, u = arc.position(breaks), arc.velocity(breaks), arc.control(breaks)
+    coeffs = []
+    for q in range(pieces):
+        h = breaks[q + 1] - breaks[q]
+        p0, v0, a0 = p[q], v[q], u[q]
+        p1, v1, a1 = p[q + 1], v[q + 1], u[q + 1]
+        c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h * h) / (2 * h**3)
+        c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h * h) / (2 * h**4)
+        c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h * h) / (2 * h**5)
+        coeffs.append(np.stack([p0, v0, 0.5 * a0, c3, c4, c5]))
+    return breaks, np.array(coeffs)
+
+
+def trajectory_pieces(traj: Trajectory) -> Pieces:
+    """Polynomial pieces of a trajectory (exact for polynomial arcs)."""
+    arcs = traj.arcs
+    single = PolynomialArc.polynomial_pieces
+    if all(isinstance(a, PolynomialArc) and type(a).polynomial_pieces is single for a in arcs):
+        # one piece per arc: its coefficients as they are
+        w = max(a.coeffs.shape[0] for a in arcs)
+        coeffs = np.zeros((len(arcs), w, traj.dim))
+        for q, a in enumerate(arcs):
+            coeffs[q, : a.coeffs.shape[0]] = a.coeffs
+        return np.array(traj.breaks, dtype=float), coeffs
+    if traj.is_polynomial:
+        return traj.polynomialtrajectory_pieces()
+    parts = []
+    for arc in traj.arcs:
+        try:
+            b, c = arc.polynomialtrajectory_pieces()
+        except NotImplementedError:
+            b, c = _hermitetrajectory_pieces(arc, HERMITE_PIECES)
+        parts.append((b, c))
+    return concat_pieces(parts)
+
+
+def concat_pieces(parts: Sequence[Pieces]) -> Pieces:
+    m1 = max(c.shape[1] for _, c in parts)
+    d = parts[0][1].shape[2]
+    breaks = [parts[0][0][:1]]
+    coeffs = []
+    for b, c in parts:
+        breaks.append(b[1:])
+        pad = np.zeros((c.shape[0], m1, d))
+        pad[:, : c.shape[1]] = c
+        coeffs.append(pad)
+    return np.concatenate(breaks), np.concatenate(coeffs)
+
+
+def _shift_rows(c: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Taylor shift of many pieces at once: ``c (..., W, d)`` re-expanded at ``h (...)``.
+
+    Repeated synthetic division (``W (W - 1) / 2`` vectorised multiply-adds).
+    """
+    out = np.moveaxis(c, -2, 0).astype(float, copy=True)  # (W, ..., d), contiguous slabs
+    w = out.shape[0]
+    hh = np.asarray(h, dtype=float)[..., None]
+    for i in range(w - 1):
+        for j in range(w - 2, i - 1, -1):
+            out[j] += hh * out[j + 1]
+    return np.moveaxis(out, 0, -2)
+
+
+def _time_tol(lo: float, hi: float) -> float:
+    return TIME_ATOL * (1.0 + abs(lo) + abs(hi))
+
+
+def _horner(c: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity of pieces ``c (N, W, d)`` at local times ``tau (N,)``."""
+    t = tau[:, None]
+    w = c.shape[1]
+    p = c[:, -1].copy()
+    for k in range(w - 2, -1, -1):
+        p = p * t + c[:, k]
+    v = np.zeros_like(p) if w < 2 else (w - 1) * c[:, -1]
+    for k in range(w - 2, 0, -1):
+        v = v * t + k * c[:, k]
+    return p, v
+
+
+def _compact(b: np.ndarray, c: np.ndarray, tol: float) -> Pieces:
+    """Drop pieces not longer than ``tol`` (a neighbour absorbs them; the polynomial is
+    evaluated at most ``tol`` past its end) and trailing zero coefficients."""
+    keep = np.diff(b) > tol
+    if not keep.all():
+        if not keep.any():
+            keep[np.argmax(np.diff(b))] = True
+        starts, coeffs = b[:-1][keep], c[keep]
+        if starts[0] > b[0]:
+            coeffs = coeffs.copy()
+            coeffs[0] = _shift_rows(coeffs[:1], np.array([b[0] - starts[0]]))[0]
+            starts = starts.copy()
+            starts[0] = b[0]
+        b, c = np.concatenate((starts, b[-1:])), coeffs
+    used = np.nonzero(np.any(c != 0.0, axis=(0, 2)))[0]
+    w = max(2, int(used[-1]) + 1 if used.size else 2)
+    return b, c[:, :w]
+
+
+def pieces_trajectory(pieces: Pieces) -> Trajectory:
+    b, c = pieces
+    return Trajectory([PolynomialArc._make(b[q], b[q + 1], c[q]) for q in range(c.shape[0])],
+                      _check=False)
+
+
+def _ranges(c: np.ndarray, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact smallest and largest ``|x(tau)|^2`` on ``[0, L]`` for many pieces at once.
+
+    ``c (R, W, d)`` are vector pieces and ``length (R,)`` their lengths. The extremes are
+    taken over the ends and the real parts of all roots of the derivative (companion
+    eigenvalues, one batched eigenvalue call per degree), clipped to the piece; extra
+    candidates cannot raise a maximum or lower a minimum, so none need filtering.
+    """
+    r, w, _ = c.shape
+    n = 2 * w - 1
+    outer = np.einsum("rid,rjd->rij", c, c)
+    f = np.zeros((r, n))
+    for i in range(w):
+        f[:, i: i + w] += outer[:, i, :]
+    if n == 1:  # constant pieces
+        return f[:, 0], f[:, 0]
+    f = f * length[:, None] ** np.arange(n)  # in sigma = tau / L, on [0, 1]
+    df = f[:, 1:] * np.arange(1, n)
+    big = np.abs(df).max(axis=1, initial=0.0)
+    nz = np.abs(df) > 1e-13 * big[:, None]
+    deg = np.where(nz.any(axis=1), n - 2 - np.argmax(nz[:, ::-1], axis=1), 0)
+    cand = np.zeros((r, n))  # columns: 0 (sigma = 0), 1 (sigma = 1), roots
+    cand[:, 1] = 1.0
+    for m in np.unique(deg[deg >= 1]):
+        rows = np.nonzero(deg == m)[0]
+        a = df[rows, : m + 1]
+        comp = np.zeros((rows.size, m, m))
+        comp[:, np.arange(1, m), np.arange(m - 1)] = 1.0
+        comp[:, :, -1] = -a[:, :m] / a[:, m:]
+        cand[rows, 2: 2 + m] = np.clip(np.linalg.eigvals(comp).real, 0.0, 1.0)
+    vals = np.broadcast_to(f[:, -1:], cand.shape).copy()
+    for k in range(n - 2, -1, -1):
+        vals = vals * cand + f[:, k: k + 1]
+    return vals.min(axis=1), vals.max(axis=1)
+
+
+def segment_min(d0: np.ndarray, d1: np.ndarray, length: float) -> np.ndarray:
+    """``min over tau in [0, L] of |d0 + d1 tau|`` for rows of ``(P, d)`` arrays."""
+    dd = np.sum(d1 * d1, axis=1)
+    tau = np.where(dd > 0.0, -np.sum(d0 * d1, axis=1) / np.where(dd > 0.0, dd, 1.0), 0.0)
+    tau = np.clip(tau, 0.0, length)
+    return np.linalg.norm(d0 + d1 * tau[:, None], axis=1)
+
+
+class Windows:
+    """Several boids' plans cut to one interval ``[lo, hi]``, as padded arrays.
+
+    ``breaks (G, Q + 1)`` are non-decreasing from ``lo`` to ``hi`` and ``coeffs (G, Q, W, d)``
+    the local coefficients of each piece; rows with fewer pieces end in pieces of length
+    zero at ``hi``. :meth:`combine` forms weighted sums of rows (a centre, a relative
+    motion) on the union of their breaks, for many groups of rows at once.
+    """
+
+    __slots__ = ("breaks", "coeffs")
+
+    def __init__(self, breaks: np.ndarray, coeffs: np.ndarray):
+        self.breaks, self.coeffs = breaks, coeffs
+
+    def alltrajectory_pieces(self) -> list[Pieces]:
+        """Every row as compact pieces: no piece shorter than the time tolerance (its
+        neighbour absorbs it), no trailing zero coefficients."""
+        b, c = self.breaks, self.coeffs
+        length = np.diff(b, axis=1)
+        tol = TIME_ATOL * (1.0 + np.abs(b[:, :1]) + np.abs(b[:, -1:]))
+        keep = length > tol
+        used = np.any(c != 0.0, axis=(1, 3))  # (G, W)
+        width = np.maximum(2, c.shape[2] - np.argmax(used[:, ::-1], axis=1))
+        whole = keep.all(axis=1)
+        out = []
+        for g in range(b.shape[0]):
+            w = width[g]
+            if whole[g]:
+                out.append((b[g], c[g, :, :w]))
+                continue
+            kg = keep[g]
+            starts = b[g, :-1][kg]
+            if starts.size and starts[0] == b[g, 0]:  # only pieces of length zero dropped
+                out.append((np.append(starts, b[g, -1]), c[g, kg, :w]))
+            else:
+                out.append(_compact(b[g], c[g, :, :w], float(tol[g, 0])))
+        return out
+
+    def combine(self, members: np.ndarray, weights: np.ndarray) -> Windows:
+        """Row q of the result is ``sum_s weights[s] * row members[q, s]``.
+
+        Parameters
+        ----------
+        members : array of int, shape (G, S)
+        weights : array, shape (S,)
+        """
+        bm = self.breaks[members]  # (G, S, Q + 1)
+        g, s, q1 = bm.shape
+        merged = np.sort(bm.reshape(g, s * q1), axis=1)
+        start = merged[:, :-1]
+        mid = 0.5 * (start + merged[:, 1:])  # (G, K)
+        inner = bm[:, :, 1:-1]
+        idx = np.sum(inner[:, :, None, :] <= mid[:, None, :, None], axis=3)  # (G, S, K)
+        rows = self.coeffs[members[:, :, None], idx]  # (G, S, K, W, d)
+        offset = start[:, None, :] - np.take_along_axis(bm, idx, axis=2)
+        shifted = _shift_rows(rows, offset)
+        return Windows(merged, np.einsum("s,gskwd->gkwd", weights, shifted))
+
+    def extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact smallest and largest ``|x|^2`` of every row on ``[lo, hi]``: (G,), (G,)."""
+        g, q, w, d = self.coeffs.shape
+        length = np.diff(self.breaks, axis=1)
+        live = length > 0.0
+        low = np.full((g, q), np.inf)
+        high = np.full((g, q), -np.inf)
+        if live.any():
+            mn, mx = _ranges(self.coeffs[live], length[live])
+            low[live], high[live] = mn, mx
+        return low.min(axis=1), high.max(axis=1)
+
+
+class PlanStore:
+    """Every boid's latest plan as polynomial pieces followed by a coast to ``inf``.
+
+    Stored padded: ``breaks (N, M + 1)`` (``inf`` past the plan), ``coeffs (N, M, W, d)`` and
+    ``acc (N, M)``, a bound on ``|u|`` over the rest of the plan from each piece on. All
+    queries are vectorised over boids.
+    """
+
+    def __init__(self, p: np.ndarray, v: np.ndarray):
+        n, d = p.shape
+        self.breaks = np.full((n, 2), np.inf)
+        self.breaks[:, 0] = 0.0
+        self.coeffs = np.zeros((n, 1, 2, d))
+        self.coeffs[:, 0, 0], self.coeffs[:, 0, 1] = p, v
+        self.acc = np.zeros((n, 1))
+        self.version = np.zeros(n, dtype=np.int64)
+
+    def store(self, i: int, pieces: Pieces) -> None:
+        """Make ``pieces`` (breaks (M + 1,), coeffs (M, m + 1, d)) boid i's plan."""
+        b = np.asarray(pieces[0], dtype=float)
+        c = np.asarray(pieces[1], dtype=float)
+        length = b[1:] - b[:-1]
+        tol = _time_tol(float(b[0]), float(b[-1]))
+        if length.min() <= tol:
+            b, c = _compact(b, c, tol)
+            length = b[1:] - b[:-1]
+        m, w = c.shape[0], c.shape[1]
+        grow_m = m + 1 - self.coeffs.shape[1]
+        grow_w = w - self.coeffs.shape[2]
+        if grow_m > 0 or grow_w > 0:
+            gm, gw = max(grow_m, 0), max(grow_w, 0)
+            self.breaks = np.pad(self.breaks, ((0, 0), (0, gm)), constant_values=np.inf)
+            self.coeffs = np.pad(self.coeffs, ((0, 0), (0, gm), (0, gw), (0, 0)))
+            self.acc = np.pad(self.acc, ((0, 0), (0, gm)))
+        row = self.breaks[i]
+        row[: m + 1] = b
+        row[m + 1:] = np.inf
+        cf = self.coeffs[i]
+        cf[:] = 0.0
+        cf[:m, :w] = c
+        powers = length[-1] ** np.arange(w)
+        cf[m, 0] = powers @ c[-1]  # the coast after the plan starts at its end state
+        if w > 1:
+            cf[m, 1] = (np.arange(1, w) * powers[:-1]) @ c[-1, 1:]
+        acc = self.acc[i]
+        acc[:] = 0.0
+        if w > 2:
+            k = np.arange(2, w)
+            mag = np.sqrt(np.sum(c[:, 2:] ** 2, axis=2)) * (k * (k - 1))  # (m, w - 2)
+            bound = np.sum(mag * length[:, None] ** (k - 2), axis=1)
+            acc[:m] = np.maximum.accumulate(bound[::-1])[::-1]
+        self.version[i] += 1
+
+    def states(self, t: float, rows: np.ndarray | None = None):
+        """Positions, velocities and the ``|u|`` bound from ``t`` on, of boids ``rows``."""
+        if rows is None:
+            rows = np.arange(self.breaks.shape[0])
+        b = self.breaks[rows]
+        k = np.sum(b[:, 1:] <= t, axis=1)
+        p, v = _horner(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
+        return p, v, self.acc[rows, k]
+
+    def max_speed(self, lo: float, hi: float) -> np.ndarray:
+        """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""
+        win = self.windows(np.arange(self.breaks.shape[0]), lo, hi)
+        c = win.coeffs
+        w = c.shape[2]
+        vel = c[:, :, 1:] * np.arange(1, w)[None, None, :, None] if w > 1 else c * 0.0
+        _, high = Windows(win.breaks, vel).extremes()
+        return np.sqrt(np.maximum(high, 0.0))
+
+    def windows(self, rows: np.ndarray, lo, hi) -> Windows:
+        """The plans of boids ``rows`` cut to ``[lo, hi]``, at or after their start.
+
+        ``lo`` and ``hi`` are floats or arrays of shape (G,), one interval per row.
+        """
+        b = self.breaks[rows]
+        lo = np.broadcast_to(np.asarray(lo, dtype=float), rows.shape)[:, None]
+        hi = np.broadcast_to(np.asarray(hi, dtype=float), rows.shape)[:, None]
+        first = np.sum(b[:, 1:] <= lo, axis=1)
+        last = np.sum(b[:, 1:] < hi, axis=1)
+        q = int(np.max(last - first)) + 1 if rows.size else 1
+        qi = first[:, None] + np.arange(q)
+        valid = qi <= last[:, None]
+        qi = np.minimum(qi, last[:, None])
+        bs = np.take_along_axis(b, qi, axis=1)
+        cs = np.where(valid, np.maximum(bs, lo), hi)
+        coeffs = _shift_rows(self.coeffs[rows[:, None], qi], np.where(valid, cs - bs, 0.0))
+        return Windows(np.concatenate((cs, hi), axis=1), coeffs)
