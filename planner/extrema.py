@@ -31,6 +31,59 @@ __all__ = ["bernstein", "upper_bounds", "poly_values", "max_over", "min_over",
            "real_roots_batch", "grouped_max"]
 
 
+#: Halvings tried on a row whose Bernstein bound is inconclusive before its roots are found.
+SUBDIVISIONS: int = 4
+
+
+@cache
+def _split_matrix(n: int) -> np.ndarray:
+    """``(n, 2n)`` matrix taking Bernstein coefficients on ``[0, h]`` (degree ``n - 1``) to
+    those on ``[0, h/2]`` and ``[h/2, h]`` side by side (de Casteljau at the midpoint)."""
+    deg = n - 1
+    S = np.zeros((n, 2 * n))
+    for i in range(n):
+        for k in range(i + 1):
+            S[k, i] = comb(i, k) / 2.0**i
+        for k in range(i, n):
+            S[k, n + i] = comb(deg - i, k - i) / 2.0 ** (deg - i)
+    return S
+
+
+def _subdivided_bounds(b: np.ndarray, level: np.ndarray, slack: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Which rows of Bernstein coefficients ``b (n, q)`` stay at or below ``level (n,)``
+    everywhere, settled by up to :data:`SUBDIVISIONS` halvings; and a bound of each.
+
+    A half is settled when its largest coefficient is at most ``level``, or when that
+    coefficient is an end value (within ``slack``) that is at most ``level`` (the half's
+    maximum is then that end value). Returns ``settled (n,)`` and, for settled rows, an
+    upper bound of the row (``-inf`` elsewhere)."""
+    n, q = b.shape
+    S = _split_matrix(q)
+    owner = np.arange(n)
+    bound = np.full(n, -np.inf)
+    open_ = np.zeros(n, dtype=bool)
+    cur = b
+    for _ in range(SUBDIVISIONS):
+        cur = (cur @ S).reshape(-1, q)
+        owner = np.repeat(owner, 2)
+        ub = cur.max(axis=1)
+        em = np.maximum(cur[:, 0], cur[:, -1])
+        lv = level[owner]
+        below = ub <= lv
+        at_end = ~below & (ub <= em + slack[owner]) & (em <= lv)
+        done = below | at_end
+        np.maximum.at(bound, owner[done], np.where(below, ub, em)[done])
+        if done.all():
+            owner = owner[:0]
+            break
+        cur, owner = cur[~done], owner[~done]
+    open_[owner] = True
+    settled = ~open_
+    bound[open_] = -np.inf
+    return settled, bound
+
+
 @cache
 def _bernstein_matrix(n: int) -> np.ndarray:
     """``B[k, i] = C(k, i) / C(n - 1, i)`` for ``i <= k``: power (scaled) to Bernstein basis."""
@@ -153,7 +206,8 @@ def min_over(f: np.ndarray, h: np.ndarray, *, ceiling: float = np.inf
     return -v, tau, r
 
 
-def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.ndarray
+def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.ndarray,
+                decide: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact largest value of each group of rows (one call for several constraints).
 
@@ -166,44 +220,73 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
         Group ``k`` is the rows ``bounds[k]:bounds[k + 1]`` (non-empty).
     floors : array, shape (g,)
         Values below the group's floor need not be exact (see :func:`max_over`).
+    decide : array of bool, shape (g,), optional
+        Groups for which only the side of the floor matters: once an end value is above
+        the floor, that value is returned (a lower bound of the maximum) without roots.
 
     Returns
     -------
     values, taus, rows : arrays, shape (g,)
-        Per group: the maximum (or an upper bound ``<= floor``), where (local time, ``NaN``
-        for a bound) and which row.
+        Per group: the maximum (or an upper bound ``<= floor``, or for a ``decide`` group a
+        value above the floor), where (local time, ``NaN`` for a bound) and which row.
     """
     b = bernstein(f, h)
-    ub = np.max(b, axis=1)
+    ub = b.max(axis=1)
     e0, e1 = b[:, 0], b[:, -1]
     endmax = np.maximum(e0, e1)
     starts = bounds[:-1]
-    gid = np.repeat(np.arange(starts.shape[0]), np.diff(bounds))
-    best = np.maximum.reduceat(endmax, starts)
-    top = np.maximum.reduceat(ub, starts)
-    slack = 1e-13 * (1.0 + np.max(np.abs(b), axis=1))
-    need = (ub > endmax + slack) & (ub > np.maximum(best, floors)[gid])
-    vals = endmax.copy()
+    ng = starts.shape[0]
+    if ng == 1:
+        best = endmax.max(keepdims=True)
+        top = ub.max(keepdims=True)
+    else:
+        best = np.maximum.reduceat(endmax, starts)
+        top = np.maximum.reduceat(ub, starts)
+    level = np.maximum(best, floors)
+    if decide is not None:
+        level[decide & (best > floors)] = np.inf  # settled: over the floor already
+    slack = 1e-13 * (1.0 + np.abs(b).max(axis=1))
+    need = (ub > endmax + slack) & (ub > (level[0] if ng == 1 else np.repeat(
+        level, np.diff(bounds))))
+    vals = endmax
     taus = np.where(e0 >= e1, 0.0, h)
-    rows = np.nonzero(need)[0]
+    rows = np.flatnonzero(need)
     if rows.size:
+        # Halving settles most rows that only touch their level at an end, or stay below
+        # it, without roots.
+        gid = np.repeat(np.arange(ng), np.diff(bounds))[rows]
+        settled, bnd = _subdivided_bounds(b[rows], level[gid], slack[rows])
+        if settled.any():
+            # A row settled against the floor (above its group's best end value) reports
+            # its bound, not a point value: the group's result is then a bound too.
+            vals = endmax.copy()
+            up = settled & (bnd > vals[rows]) & (floors[gid] > best[gid])
+            vals[rows[up]] = bnd[up]
+            taus[rows[up]] = np.nan
+            rows = rows[~settled]
+    if rows.size:
+        if vals is endmax:
+            vals = endmax.copy()
         fr = f[rows]
         roots = real_roots_batch(fr[:, 1:] * np.arange(1, f.shape[1]), h[rows])
         nan = np.isnan(roots)
         rv = np.where(nan, -np.inf, poly_values(fr, np.where(nan, 0.0, roots)))
         j = np.argmax(rv, axis=1)
-        v = rv[np.arange(rows.shape[0]), j]
+        ar = np.arange(rows.shape[0])
+        v = rv[ar, j]
         better = v > vals[rows]
         vals[rows[better]] = v[better]
-        taus[rows[better]] = roots[np.arange(rows.shape[0]), j][better]
-    out_v = np.empty(starts.shape[0])
-    out_t = np.empty(starts.shape[0])
-    out_r = np.empty(starts.shape[0], dtype=int)
-    for k in range(starts.shape[0]):
-        a, z = bounds[k], bounds[k + 1]
-        r = a + int(np.argmax(vals[a:z]))
-        if top[k] <= floors[k] and top[k] > vals[r]:  # below the floor: a bound suffices
-            out_v[k], out_t[k], out_r[k] = top[k], np.nan, r
+        taus[rows[better]] = roots[ar, j][better]
+    out_v = np.empty(ng)
+    out_t = np.empty(ng)
+    out_r = np.empty(ng, dtype=int)
+    bl = bounds.tolist()
+    tl, fl = top.tolist(), floors.tolist()
+    for k in range(ng):
+        a, z = bl[k], bl[k + 1]
+        r = a + int(vals[a:z].argmax())
+        if tl[k] <= fl[k] and tl[k] > vals[r]:  # below the floor: a bound suffices
+            out_v[k], out_t[k], out_r[k] = tl[k], np.nan, r
         else:
             out_v[k], out_t[k], out_r[k] = vals[r], taus[r], r
     return out_v, out_t, out_r

@@ -46,6 +46,10 @@ class Problem:
         Centre re-expanded on ``grid``.
     neighbour_grid : array, shape (J, G, m + 1, d)
         Neighbours re-expanded on ``grid``.
+    refs : array, shape (1 + J, G, m + 1, d)
+        The centre and the neighbours stacked (``centre_grid`` and ``neighbour_grid`` are
+        views of it): every constraint of a candidate is computed against all of them at
+        once.
     """
 
     t0: float
@@ -59,6 +63,7 @@ class Problem:
     grid: np.ndarray
     centre_grid: np.ndarray
     neighbour_grid: np.ndarray
+    refs: np.ndarray
 
     @classmethod
     def build(cls, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, parts, params: Params,
@@ -72,7 +77,7 @@ class Problem:
         cg, ng = allc[0], allc[1:]
         centre = pc.Pieces(grid, cg)
         neighbours = tuple(pc.Pieces(grid, ng[j]) for j in range(ng.shape[0]))
-        return cls(t0, tf, p0, v0, centre, neighbours, params, terminal, grid, cg, ng)
+        return cls(t0, tf, p0, v0, centre, neighbours, params, terminal, grid, cg, ng, allc)
 
     @property
     def dim(self) -> int:
@@ -138,37 +143,29 @@ class Check:
 
 
 def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
+    """The plan and the stacked references (centre, then neighbours) on one grid.
+
+    Returns ``grid (G + 1,)``, ``P (G, m1, d)`` and ``refs (1 + J, G, m1, d)``."""
+    pgrid = problem.grid
     if extra is None and plan.breaks.shape[0] == 2:  # one piece: the problem's grid
-        grid = problem.grid
+        grid = pgrid
     else:
-        grid = pc.union_breaks(problem.grid, plan.breaks,
-                               *(() if extra is None else (extra,)))
-    m1 = max(plan.coeffs.shape[1], problem.centre_grid.shape[1])
+        grid = pc.union_breaks(pgrid, plan.breaks, *(() if extra is None else (extra,)))
+        if grid.shape[0] == pgrid.shape[0] and np.array_equal(grid, pgrid):
+            grid = pgrid
+    refs = problem.refs
+    m1 = max(plan.coeffs.shape[1], refs.shape[2])
     P = pc.on_grid(plan, grid, m1)
-    if grid.shape[0] == problem.grid.shape[0] and np.array_equal(grid, problem.grid):
-        C, NB = problem.centre_grid, problem.neighbour_grid
-        if C.shape[1] < m1:
-            C = pc.pad_degree(C, m1)
-            NB = pc.pad_degree(NB.reshape((-1,) + NB.shape[2:]), m1).reshape(
-                NB.shape[:2] + (m1, NB.shape[3]))
-    else:
-        base = pc.Pieces(problem.grid, pc.pad_degree(problem.centre_grid, m1))
-        C = pc.on_grid(base, grid)
-        J = problem.neighbour_grid.shape[0]
-        if J:
-            starts = grid[:-1]
-            mids = 0.5 * (grid[:-1] + grid[1:])
-            idx = np.clip(np.searchsorted(problem.grid, mids, side="right") - 1, 0,
-                          problem.grid.shape[0] - 2)
-            nb = problem.neighbour_grid[:, idx]  # (J, G, m, d)
-            if nb.shape[2] < m1:
-                nb = pc.pad_degree(nb.reshape((-1,) + nb.shape[2:]), m1).reshape(
-                    nb.shape[:2] + (m1, nb.shape[3]))
-            h = np.broadcast_to(starts - problem.grid[idx], nb.shape[:2]).reshape(-1)
-            NB = pc.shift(nb.reshape((-1,) + nb.shape[2:]), h).reshape(nb.shape)
-        else:
-            NB = np.zeros((0, grid.shape[0] - 1, m1, problem.dim))
-    return grid, P, C, NB
+    if grid is not pgrid:
+        idx = np.clip(np.searchsorted(pgrid, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1,
+                      0, pgrid.shape[0] - 2)
+        h = np.tile(grid[:-1] - pgrid[idx], refs.shape[0])
+        refs = pc.shift(refs[:, idx].reshape((-1,) + refs.shape[2:]), h).reshape(
+            (refs.shape[0], idx.shape[0]) + refs.shape[2:])
+    if refs.shape[2] < m1:
+        refs = pc.pad_degree(refs.reshape((-1,) + refs.shape[2:]), m1).reshape(
+            refs.shape[:2] + (m1, refs.shape[3]))
+    return grid, P, refs
 
 
 @dataclass(slots=True)
@@ -178,10 +175,11 @@ class _Rows:
     groups: list
     hs: list
     floors: list
+    decide: list
     names: list
     grid: np.ndarray
     g: np.ndarray
-    task_rows: np.ndarray
+    task_rows: np.ndarray | None
     end_only: bool
     G: int
     params: Params
@@ -192,28 +190,30 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
           task_from: float | None) -> _Rows:
     prm = problem.params
     extra = None if task_from is None else np.array([task_from])
-    grid, P, C, NB = _plan_on_grid(problem, plan, extra)
+    grid, P, refs = _plan_on_grid(problem, plan, extra)
     G = P.shape[0]
-    h = np.diff(grid)
-    groups, hs, floors, names = [], [], [], []
-    g = pc.sqnorm(P - C)
+    h = grid[1:] - grid[:-1]
+    J = refs.shape[0] - 1
+    use_nb = neighbours and J > 0
+    # |p - c|^2 and every |p - p_j|^2 in one go.
+    sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
+    g = sq[0]
     g[:, 0] -= prm.D * prm.D
-    task_rows = np.arange(G)
-    end_only = False
+    task_rows, end_only = None, False
     if task_from is not None:
         task_rows = np.nonzero(grid[:-1] >= task_from - 1e-12 * (1.0 + abs(task_from)))[0]
         if task_rows.size == 0:  # only the final instant is asked
             task_rows, end_only = np.array([G - 1]), True
-    groups.append(g[task_rows])
-    hs.append(h[task_rows])
-    floors.append(-np.inf if exact else TASK_ATOL)
-    names.append("task")
-    J = NB.shape[0]
-    if neighbours and J:
-        f = -pc.sqnorm(P[None] - NB).reshape(J * G, -1)
+    groups = [g if task_rows is None else g[task_rows]]
+    hs = [h if task_rows is None else h[task_rows]]
+    floors = [-np.inf if exact else TASK_ATOL]
+    names = ["task"]
+    if use_nb:
+        f = sq[1:].reshape(J * G, -1)
+        np.negative(f, out=f)
         f[:, 0] += 4.0 * prm.R * prm.R
         groups.append(f)
-        hs.append(np.broadcast_to(h, (J, G)).reshape(-1))
+        hs.append(np.tile(h, J) if G > 1 else np.repeat(h, J))
         floors.append(-np.inf if exact else SAFETY_ATOL)
         names.append("safety")
     if exact or prm.v_max is not None:
@@ -226,20 +226,23 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
         hs.append(h)
         floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
         names.append("control")
-    return _Rows(groups, hs, floors, names, grid, g, task_rows, end_only, G, prm,
+    # In bound mode a violated task, speed or control constraint is settled by any value
+    # over its limit; the safety value stays exact (its neighbour names the binding one).
+    decide = [not exact and name != "safety" for name in names]
+    return _Rows(groups, hs, floors, decide, names, grid, g, task_rows, end_only, G, prm,
                  exact and task_from is None and neighbours)
 
 
 def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
-    h = np.diff(r.grid)
     out = {"task": (-np.inf, np.nan), "safety": (np.inf, np.nan, -1),
            "speed": (np.nan, np.nan), "control": (np.nan, np.nan)}
     for k, name in enumerate(r.names):
         local = int(rows[k] - bounds[k])
         if name == "task":
-            piece = int(r.task_rows[local])
+            piece = local if r.task_rows is None else int(r.task_rows[local])
             if r.end_only:
-                value = float(extrema.poly_values(r.g[piece:piece + 1], h[piece:piece + 1])[0])
+                h = r.grid[-1:] - r.grid[-2:-1]
+                value = float(extrema.poly_values(r.g[piece:piece + 1], h)[0])
                 out["task"] = (value, float(r.grid[-1]))
             else:
                 out["task"] = (float(vals[k]), float(r.grid[piece] + taus[k]))
@@ -256,15 +259,17 @@ def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
 def _evaluate(all_rows: list[_Rows]) -> list[Check]:
     groups = [x for r in all_rows for x in r.groups]
     q = max(x.shape[1] for x in groups)
-    f_all = np.zeros((sum(x.shape[0] for x in groups), q))
+    sizes = [x.shape[0] for x in groups]
+    f_all = np.zeros((sum(sizes), q))
     k = 0
     for x in groups:
         f_all[k:k + x.shape[0], : x.shape[1]] = x
         k += x.shape[0]
     h_all = np.concatenate([x for r in all_rows for x in r.hs])
     floors = np.array([x for r in all_rows for x in r.floors])
-    bounds = np.concatenate(([0], np.cumsum([x.shape[0] for x in groups])))
-    vals, taus, rows = extrema.grouped_max(f_all, h_all, bounds, floors)
+    decide = np.array([x for r in all_rows for x in r.decide])
+    bounds = np.array([0] + sizes).cumsum()
+    vals, taus, rows = extrema.grouped_max(f_all, h_all, bounds, floors, decide)
     out, k = [], 0
     for r in all_rows:
         n = len(r.groups)
@@ -318,9 +323,9 @@ def summary_of(problem: Problem, plan: pc.Pieces, chk: Check | None = None):
 
 def slack_integral(problem: Problem, plan: pc.Pieces) -> float:
     """Exact ``integral of max(g, 0) dt`` over the horizon (m^2 s)."""
-    grid, P, C, _ = _plan_on_grid(problem, plan)
+    grid, P, refs = _plan_on_grid(problem, plan)
     h = np.diff(grid)
-    g = pc.sqnorm(P - C)
+    g = pc.sqnorm(P - refs[0])
     g[:, 0] -= problem.params.D ** 2
     ub = extrema.upper_bounds(g, h)
     rows = np.nonzero(ub > 0.0)[0]

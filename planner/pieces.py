@@ -239,6 +239,7 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
     """
     tol = TIME_ATOL * (1.0 + abs(t0) + abs(tf)) * 1e3
     parts = list(parts)
+    single = True  # every motion is one piece covering the horizon
     for j, (b, c) in enumerate(parts):
         if b[0] > t0 + tol:
             name = names[j] if names is not None else f"parts[{j}]"
@@ -246,7 +247,15 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
                              f"t0={t0!r}")
         if b[-1] < tf - tol:
             parts[j] = _coast_tails(b, c, tf)
+            single = False
+        elif b.shape[0] != 2:
+            single = False
     m1 = max(c.shape[1] for _, c in parts)
+    if single:  # the common case of predictions: the grid is the horizon itself
+        allc = np.stack([c[0] if c.shape[1] == m1 else pad_degree(c, m1)[0]
+                         for _, c in parts])
+        h = np.array([t0 - b[0] for b, _ in parts])
+        return np.array([t0, tf]), (shift(allc, h) if h.any() else allc)[:, None]
     allb = np.concatenate([b for b, _ in parts])
     inner = allb[(allb > t0 + tol) & (allb < tf - tol)]
     grid = np.unique(np.concatenate(([t0], inner, [tf])))
@@ -306,7 +315,10 @@ def on_grid(p: Pieces, grid: np.ndarray, m1: int | None = None) -> np.ndarray:
     mids = 0.5 * (grid[:-1] + grid[1:])
     idx = np.clip(np.searchsorted(p.breaks, mids, side="right") - 1, 0, p.coeffs.shape[0] - 1)
     c = p.coeffs if m1 is None else pad_degree(p.coeffs, m1)
-    return shift(c[idx], starts - p.breaks[idx])
+    h = starts - p.breaks[idx]
+    if not h.any():  # already expanded at the grid's starts (a zero shift is the identity)
+        return c[idx]
+    return shift(c[idx], h)
 
 
 @cache

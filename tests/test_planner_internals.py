@@ -35,6 +35,37 @@ def test_grouped_max_is_the_exact_maximum(f, hs):
         <= 1e-9 * (1 + abs(m))
 
 
+@given(arrays(float, st.tuples(st.integers(1, 5), st.integers(2, 8)), elements=coef),
+       st.floats(0.05, 3.0), st.floats(-3.0, 3.0), st.booleans())
+def test_grouped_max_bound_mode_decides_like_the_exact_maximum(f, h0, floor, decide):
+    """With a floor, the value may be a bound (or, for a ``decide`` group, any value over
+    the floor), but it is on the same side of the floor as the exact maximum."""
+    h = np.full(f.shape[0], h0)
+    bounds = np.array([0, f.shape[0]])
+    v, tau, r = extrema.grouped_max(f, h, bounds, np.array([floor]), np.array([decide]))
+    ref = max(poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0]))
+    tol = 1e-9 * (1 + abs(ref))
+    if ref <= floor - tol:  # below the floor: a bound of the maximum, still below it
+        assert ref - tol <= v[0] <= floor + tol
+    elif ref > floor + tol:  # over the floor: a value over it (the maximum unless decide)
+        assert v[0] > floor
+        assert decide or abs(v[0] - ref) <= tol
+    if not np.isnan(tau[0]):
+        assert abs(poly.polyval(f[r[0]], tau[0]) - v[0]) <= tol
+
+
+def test_split_matrix_gives_the_halves():
+    rng = np.random.default_rng(1)
+    f = rng.normal(size=(20, 7))
+    h = rng.uniform(0.1, 2.0, size=20)
+    halves = (extrema.bernstein(f, h) @ extrema._split_matrix(7)).reshape(40, 7)
+    left = extrema.bernstein(f, h / 2)
+    right = extrema.bernstein(np.stack([poly.taylor_shift(f[i], h[i] / 2) for i in range(20)]),
+                              h / 2)
+    assert np.allclose(halves[0::2], left, atol=1e-12)
+    assert np.allclose(halves[1::2], right, atol=1e-12)
+
+
 def test_bernstein_bound_encloses():
     rng = np.random.default_rng(0)
     f = rng.normal(size=(50, 6))
