@@ -2,14 +2,18 @@
 
 The energy-optimal cubic from (p0, v0) to (p1, v1) in time T, per boid in 2-D:
 
-* batch  -- ``primitives.cubic_coefficients`` over N boids (NumPy, validated and not);
+* batch  -- ``primitives.cubic_coefficients`` over N boids (NumPy, validated and not): the
+  weights of ``symbolic.cubic_bvp_weights`` once per boid, then a few fused array operations
+  and three axis dot products per block of boids;
 * scalar -- one boid on plain floats, ``kernels.cubic_bvp_scalar`` per axis (``math`` back end);
 * scipy  -- ``scipy.integrate.solve_bvp`` on the same BVP written as the 4th-order ODE
   ``p'''' = 0`` (state p, p', p'', p''' per axis: the 4-state costate system), one boid per
   call, on a sample of boids (it is far slower), checked against the closed form.
 
 Run: ``python benchmarks/bench_primitives.py [--quick]``. Prints ns per boid and the ratio of
-scipy's time to ours.
+scipy's time to ours, and whether the batch target (at most 100 ns per boid at N = 1e5, both
+validated and not) holds. Times are the best of several repeats; the load average is printed
+before and after, since other jobs on the machine inflate them.
 """
 
 from __future__ import annotations
@@ -22,6 +26,9 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 from primitives import cubic_coefficients, kernels
+
+#: Batch target: ns per boid at N = TARGET_N (validated and not).
+TARGET_NS, TARGET_N = 100.0, 10**5
 
 
 def best_time(fn, repeat: int, clock=time.perf_counter) -> float:
@@ -93,7 +100,7 @@ def main(argv=None):
 
     scalar_ns = best_time(run_scalar, 3) / n_scalar * 1e9
 
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    load = _load()
     lines = [f"load average {load:.2f} on {os.cpu_count()} cores (times are best of repeats; "
              "'cpu' is this process's CPU time)",
              f"solve_bvp (per boid, {n_scipy} boids, max |diff| vs closed form "
@@ -101,9 +108,10 @@ def main(argv=None):
              f"{'path':<24}{'N':>9}{'ns/boid':>10}{'cpu ns':>9}{'scipy/ours':>12}",
              f"{'scalar (math, 1 boid)':<24}{1:>9}{scalar_ns:>10.1f}{'':>9}"
              f"{scipy_ns / scalar_ns:>12.0f}"]
+    at_target = {}
     for n in sizes:
         data = problems(n)
-        repeat = 20 if n <= 10**4 else (10 if n <= 10**5 else 3)
+        repeat = 30 if n <= 10**4 else (20 if n <= 10**5 else 5)
         for label, validate in (("batch (validated)", True), ("batch (validate=False)", False)):
             def run(v=validate, x=data):
                 cubic_coefficients(*x, validate=v)
@@ -111,7 +119,18 @@ def main(argv=None):
             ns = best_time(run, repeat) / n * 1e9
             cpu = best_time(run, repeat, time.process_time) / n * 1e9
             lines.append(f"{label:<24}{n:>9}{ns:>10.1f}{cpu:>9.1f}{scipy_ns / ns:>12.0f}")
+            if n == TARGET_N:
+                at_target[validate] = ns
+    if at_target:
+        ok = max(at_target.values()) <= TARGET_NS
+        lines += ["", f"target <= {TARGET_NS:.0f} ns/boid at N = {TARGET_N:.0e}: "
+                  f"{'met' if ok else 'NOT met'} (validated {at_target[True]:.1f}, "
+                  f"validate=False {at_target[False]:.1f}); load average now {_load():.2f}"]
     print("\n".join(lines))
+
+
+def _load() -> float:
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ __all__ = [
     "cubic_bvp",
     "cubic_bvp_scalar",
     "cubic_bvp_with_energy",
+    "cubic_bvp_weights",
     "cubic_energy",
     "fixed_position_free_velocity",
     "free_position_fixed_velocity",
@@ -46,8 +47,24 @@ def cubic_bvp_scalar():
 
 @cache
 def cubic_bvp_with_energy():
-    """``(T, dp, dv) -> (a, b, energy)`` per axis, NumPy back end (one pass, shared terms)."""
+    """``(T, dp, dv) -> (a, b, energy)`` per axis, NumPy back end (one pass, shared terms).
+
+    The batch path uses :func:`cubic_bvp_weights` instead; this per-axis form is its check.
+    """
     return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b", "energy"))
+
+
+@cache
+def cubic_bvp_weights():
+    """``T -> (a_dp, a_dv, b_dp, b_dv, energy_dp_dp, energy_dp_dv, energy_dv_dv)``, NumPy.
+
+    The per-boid weights of :func:`primitives.symbolic.cubic_bvp_weights`: ``a`` and ``b`` are
+    ``a_dp*dp + a_dv*dv`` and ``b_dp*dp + b_dv*dv`` on every axis, and the energy summed over
+    axes is ``energy_dp_dp |dp|**2 + energy_dp_dv dp.dv + energy_dv_dv |dv|**2``. Outputs may
+    be the same array (equal weights share one common subexpression): do not write into them.
+    """
+    d = symbolic.cubic_bvp_weights()
+    return symbolic.generate(d, ("T",), tuple(d.result))
 
 
 @cache

@@ -26,6 +26,7 @@ __all__ = [
     "polynomial_weights",
     "unconstrained_arc",
     "cubic_bvp",
+    "cubic_bvp_weights",
     "fixed_position_free_velocity",
     "free_position_fixed_velocity",
     "tracking_entry",
@@ -133,6 +134,52 @@ def cubic_bvp() -> Derivation:
         {"boundary_conditions": conds, "solution": sol},
         {"a": a_sol, "b": b_sol, "energy": energy},
         notes="energy = (1/2) * integral of u**2 over [t0, t0 + T], per axis; sum over axes.",
+    )
+
+
+@cache
+def cubic_bvp_weights() -> Derivation:
+    """The two-point BVP as weights in ``T`` alone on the offsets ``dp``, ``dv``.
+
+    :func:`cubic_bvp` is linear in the offsets and its energy is a quadratic form in them::
+
+        a = a_dp(T) dp + a_dv(T) dv,   b = b_dp(T) dp + b_dv(T) dv,
+        energy = energy_dp_dp(T) dp**2 + energy_dp_dv(T) dp dv + energy_dv_dv(T) dv**2.
+
+    The linear weights are read off with ``linear_eq_to_matrix``, the quadratic ones as the
+    coefficients of the energy as a homogeneous polynomial of degree 2 in ``(dp, dv)``. No
+    weight depends on the axis, so in ``d`` dimensions the summed energy is
+    ``energy_dp_dp |dp|**2 + energy_dp_dv dp.dv + energy_dv_dv |dv|**2``: a whole flock needs
+    the seven weights once per boid (not per axis) and three dot products.
+    ``*_residual`` (each form minus the :func:`cubic_bvp` result) are zero.
+    """
+    bvp = cubic_bvp()
+    s = bvp.symbols
+    dp, dv = s["dp"], s["dv"]
+    K, rest = sp.linear_eq_to_matrix([bvp["a"], bvp["b"]], [dp, dv])
+    if rest != sp.zeros(2, 1):
+        raise ArithmeticError(f"a, b are not homogeneous in (dp, dv): {rest}")
+    K = K.applyfunc(sp.factor)
+    form = sp.Poly(bvp["energy"], dp, dv)
+    if not (form.is_homogeneous and form.total_degree() == 2):
+        raise ArithmeticError("the energy is not a quadratic form in (dp, dv)")
+    q = {name: sp.factor(form.coeff_monomial(m)) for name, m in
+         (("energy_dp_dp", dp**2), ("energy_dp_dv", dp * dv), ("energy_dv_dv", dv**2))}
+    x = sp.Matrix([dp, dv])
+    linear = K * x
+    quadratic = q["energy_dp_dp"] * dp**2 + q["energy_dp_dv"] * dp * dv \
+        + q["energy_dv_dv"] * dv**2
+    residual = {"a_residual": sp.simplify(linear[0] - bvp["a"]),
+                "b_residual": sp.simplify(linear[1] - bvp["b"]),
+                "energy_residual": sp.simplify(quadratic - bvp["energy"])}
+    return _derivation(
+        "two-point boundary value problem: weights on the offsets",
+        s,
+        {"linear_map": sp.Eq(sp.Matrix([s["a"], s["b"]]), sp.MatMul(K, x, evaluate=False)),
+         "quadratic_form": sp.Eq(sp.Symbol("energy"), quadratic), **residual},
+        {"a_dp": K[0, 0], "a_dv": K[0, 1], "b_dp": K[1, 0], "b_dv": K[1, 1], **q},
+        notes="Summed over axes: energy = energy_dp_dp |dp|^2 + energy_dp_dv dp.dv "
+              "+ energy_dv_dv |dv|^2.",
     )
 
 

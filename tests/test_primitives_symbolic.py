@@ -14,8 +14,9 @@ from test_primitives_strategies import reals
 
 from primitives import kernels, symbolic
 
-DERIVATIONS = [symbolic.unconstrained_arc, symbolic.cubic_bvp, symbolic.coast,
-               symbolic.fixed_position_free_velocity, symbolic.free_position_fixed_velocity,
+DERIVATIONS = [symbolic.unconstrained_arc, symbolic.cubic_bvp, symbolic.cubic_bvp_weights,
+               symbolic.coast, symbolic.fixed_position_free_velocity,
+               symbolic.free_position_fixed_velocity,
                symbolic.tracking_entry, symbolic.terminal_touch, symbolic.tracking_arc,
                symbolic.slack_arc, symbolic.saturated_arc, symbolic.speed_limit_arc,
                symbolic.tangency, symbolic.theorem_1]
