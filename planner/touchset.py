@@ -360,24 +360,45 @@ def _owner(problem: Problem, s: _Solved, pieces, mults, kind, j, t_star) -> int 
     return k if float(np.min(vals)) > -EXCURSION_DIP else None
 
 
-def _moved(points, k: int, t: float) -> list:
-    """Points with point ``k`` moved to ``t`` (control points at its old time move along)."""
+def _side_normal(problem: Problem, pieces: pc.Pieces, t: float, j: int,
+                 side: np.ndarray) -> np.ndarray:
+    """The half-space normal for neighbour ``j`` at ``t``: from the neighbour to the plan at
+    ``t`` (the disc's tangent there), kept on the side of ``side`` (a pass must not switch
+    sides; where the plan at ``t`` lies across the neighbour, ``side`` itself)."""
+    n = _normal(problem, pieces, t, j)
+    return n if float(n @ side) > 0.0 else np.asarray(side, dtype=float)
+
+
+def _moved(problem: Problem, pieces: pc.Pieces, points, k: int, t: float) -> list:
+    """Points with point ``k`` moved to ``t`` (control points at its old time move along).
+
+    A safety point moved in time is re-linearised at its new time against ``pieces`` (the
+    plan it is moved from): a half-space keeps its meaning -- tangent to the ``2R`` disc
+    where the plan passes -- only at the time it was linearised, and the same normal at a
+    different time asks for a different, possibly absurd, pass (the boid directly beside
+    the neighbour, long before the two come close)."""
     old = points[k].time
     out = list(points)
-    out[k] = replace(points[k], time=t)
+    p = points[k]
+    if p.kind == "safety" and p.normal is not None:
+        out[k] = replace(p, time=t, normal=_side_normal(problem, pieces, t, p.neighbour,
+                                                        p.normal))
+    else:
+        out[k] = replace(p, time=t)
     for i, p in enumerate(points):
         if p.kind == "control" and abs(p.time - old) <= TOUCH_TIME_ATOL:
             out[i] = replace(p, time=t)
     return out
 
 
-def _refine(problem: Problem, points, k: int, t_star: float, warm: dict,
+def _refine(problem: Problem, pieces: pc.Pieces, points, k: int, t_star: float, warm: dict,
             bounds: tuple[float, float], fa: float) -> list:
-    """Move point ``k`` onto the tangency of its constraint (bracketed secant, Illinois)."""
+    """Move point ``k`` onto the tangency of its constraint (bracketed secant, Illinois);
+    ``pieces`` is the current plan (a moved safety point is re-linearised on it)."""
     lo_b, hi_b = bounds
 
     def phi(t):
-        pts = _moved(points, k, t)
+        pts = _moved(problem, pieces, points, k, t)
         s = _solve(problem, pts, warm)
         if s.sol is not None and (s.sol.infeasible or _multipliers(s)[k] <= 0.0):
             return np.nan, pts
@@ -388,7 +409,7 @@ def _refine(problem: Problem, points, k: int, t_star: float, warm: dict,
     b = float(np.clip(t_star, lo_b, hi_b))
     fb, pb = phi(b)
     if np.isnan(fa) or np.isnan(fb):
-        return pb if not np.isnan(fb) else _moved(points, k, b)
+        return pb if not np.isnan(fb) else _moved(problem, pieces, points, k, b)
     # Walk outwards until the residual changes sign (or a bound is hit).
     for _ in range(8):
         if np.sign(fa) != np.sign(fb):
@@ -542,33 +563,36 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
     warm: dict = {}
     relinearised = 0
     rounds = 0
+    best: TouchSet | None = None  # cheapest feasible plan met so far (before a relinearisation)
     s = _solve(problem, points, warm)
     for _ in range(TOUCH_MAX_ROUNDS):
         rounds += 1
         pieces, arcs = _build(problem, s)
         chk = check(problem, pieces, task_from=task_from)
         if (s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces):
-            return TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), False, False,
-                            False, True, rounds)
+            return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points),
+                                           False, False, False, True, rounds))
         viol = _violations(problem, chk, use_safety, use_task)
         warm = _warm_dict(s)
         if not viol:
             active = _prune(s)
+            cert = not any(p.kind in ("safety", "control", "knot") for p in active)
+            best = _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(active), True,
+                                           cert, False, False, rounds))
             has_safety = any(p.kind == "safety" for p in active)
             if has_safety and relinearised < RELINEARISE_ROUNDS:
+                # Re-linearise the half-spaces where the plan passes. The new plan is
+                # cheaper, but its closest approach moves off the points' times, so it may
+                # cut into a disc: the exchange iteration then moves the points onto the
+                # new tangencies (re-linearising them at their new times).
                 relinearised += 1
                 moved = [replace(p, normal=_normal(problem, pieces, p.time, p.neighbour))
                          if p.kind == "safety" else p for p in active]
                 s2 = _solve(problem, moved, warm)
                 if s2.sol is not None and not s2.sol.infeasible and s2.energy < s.energy:
-                    p2, a2 = _build(problem, s2)
-                    c2 = check(problem, p2, task_from=task_from)
-                    if not _violations(problem, c2, use_safety, use_task):
-                        s, pieces, arcs, chk, active = s2, p2, a2, c2, _prune(s2)
-                        continue
-            cert = not any(p.kind in ("safety", "control", "knot") for p in active)
-            return TouchSet(pieces, arcs, s.energy, chk, tuple(active), True, cert, False,
-                            False, rounds)
+                    s = s2
+                    continue
+            return best
         mults = _multipliers(s)
         points = list(s.points)
         for kind, t, j in viol:
@@ -585,7 +609,7 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
                 right = min([x for x in same if x > points[k].time], default=problem.tf)
                 bounds = (max(lo, left + TOUCH_TIME_ATOL), min(problem.tf, right -
                                                                TOUCH_TIME_ATOL))
-                moved = _refine(problem, points, k, t, warm, bounds,
+                moved = _refine(problem, pieces, points, k, t, warm, bounds,
                                 _residual(problem, s, points[k]))
                 if abs(moved[k].time - points[k].time) > REFINE_TIME_RTOL * problem.horizon:
                     points = moved
@@ -593,14 +617,17 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
                 # No progress: the violation is not this point's tangency; add a point.
             normal = None
             if kind == "safety":
-                normal = (normals or {}).get(j)
-                if normal is None:
-                    # One side per neighbour: a new point of a neighbour already passed on
-                    # one side keeps that side (the normals of one pass must not flip, or
-                    # the half-spaces contradict each other).
+                # One side per neighbour: a new point of a neighbour already passed on one
+                # side keeps that side (the normals of one pass must not flip, or the
+                # half-spaces contradict each other), as does a preferred side; within the
+                # side the half-space is tangent where the plan is at ``t``.
+                side = (normals or {}).get(j)
+                if side is None:
                     same = [p for p in points if p.kind == "safety" and p.neighbour == j]
-                    normal = (min(same, key=lambda p: abs(p.time - t)).normal if same
-                              else _normal(problem, pieces, t, j))
+                    if same:
+                        side = min(same, key=lambda p: abs(p.time - t)).normal
+                normal = (_normal(problem, pieces, t, j) if side is None else
+                          _side_normal(problem, pieces, t, j, side))
             left = kind == "control" and _left_side(pieces, t)
             new = Point(kind, t, j, normal, left)
             if any(_point_key(p) == _point_key(new) for p in points):
@@ -616,9 +643,16 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
         chk = check(problem, pieces, task_from=task_from)
         bad = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
         ok = not bad and not _violations(problem, chk, use_safety, False)
-        return TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok, False, False, bad,
-                        rounds)
-    return _shrink(problem, s, use_safety, task_from, rounds)
+        return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok,
+                                       False, False, bad, rounds))
+    return _cheaper(best, _shrink(problem, s, use_safety, task_from, rounds))
+
+
+def _cheaper(best: TouchSet | None, ts: TouchSet) -> TouchSet:
+    """``ts`` unless ``best`` (a feasible plan found earlier) is feasible and no dearer."""
+    if best is None or (ts.feasible and ts.energy < best.energy):
+        return ts
+    return best
 
 
 def _overshoot(problem: Problem, chk: Check, use_safety: bool) -> float:
