@@ -286,27 +286,39 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
         free = ~at_bound
         zeta = np.concatenate([zb, nhalf])
         H = -((CI @ S @ CI.T) * (zeta @ zeta.T))
-        Hf = H[np.ix_(free, free)]
-        dg = np.abs(np.diag(Hf))
-        Hf = Hf - np.diag(1e-13 * dg + 1e-300)
-        step = np.zeros(m)
-        try:
-            step[free] = -np.linalg.solve(Hf, proj[free])
-        except np.linalg.LinAlgError:
-            step[free] = proj[free]
-        decrement = float(proj[free] @ step[free])
+        step, decrement = _newton_step(H, proj, free)
         if decrement <= 1e-15 * (1.0 + abs(q)):
             converged = bool(np.all(np.abs(proj) <= 1e6 * tol))
             break
-        t = 1.0
-        for _ in range(10):
-            xn = np.maximum(x + t * step, 0.0)
-            res = _dual(G, rows, xn[:mb], xn[mb:])
-            evals += 1
-            if res[0] >= q + 1e-4 * float(proj @ (xn - x)) - 1e-14 * (1.0 + abs(q)):
+        res = None
+        for attempt in range(3):
+            # 0: the Newton step on the free multipliers; 1: the same with the multipliers
+            # it would push below zero held at zero (a clipped Newton step need not ascend);
+            # 2: the projected gradient scaled by the Hessian's diagonal (far from the
+            # optimum the dual is not quadratic and the Newton step can overshoot by orders
+            # of magnitude).
+            if attempt == 1:
+                keep = free & ~((x <= 0.0) & (step < 0.0))
+                if not np.any(keep) or np.array_equal(keep, free):
+                    continue
+                step, decrement = _newton_step(H, proj, keep)
+            elif attempt == 2:
+                dg = np.abs(np.diag(H)) + 1e-300
+                step = np.where(at_bound, 0.0, proj / dg)
+            if not decrement > 0.0 and attempt < 2:
+                continue
+            t = 1.0
+            for _ in range(10 if attempt < 2 else 40):
+                xn = np.maximum(x + t * step, 0.0)
+                trial = _dual(G, rows, xn[:mb], xn[mb:])
+                evals += 1
+                if trial[0] >= q + 1e-4 * float(proj @ (xn - x)) - 1e-14 * (1.0 + abs(q)):
+                    res = trial
+                    break
+                t *= 0.5
+            if res is not None:
                 break
-            t *= 0.5
-        else:
+        if res is None:
             converged = bool(np.all(np.abs(proj) <= 1e6 * tol))
             break
         x = xn
@@ -315,6 +327,19 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
         if q > cap:
             return Solution(lam, x[:mb], x[mb:], energy, False, True)
     return Solution(lam, x[:mb], x[mb:], energy, converged, q > cap)
+
+
+def _newton_step(H: np.ndarray, proj: np.ndarray, free: np.ndarray):
+    """Newton ascent step of the dual on the ``free`` multipliers and its decrement."""
+    Hf = H[np.ix_(free, free)]
+    dg = np.abs(np.diag(Hf))
+    Hf = Hf - np.diag(1e-13 * dg + 1e-300)
+    step = np.zeros(proj.shape[0])
+    try:
+        step[free] = -np.linalg.solve(Hf, proj[free])
+    except np.linalg.LinAlgError:
+        step[free] = proj[free]
+    return step, float(proj[free] @ step[free])
 
 
 def _single_ball(G: np.ndarray, rows: Rows, energy_scale: float) -> Solution:
