@@ -245,7 +245,7 @@ class _Planning:
         ver = self.store.version[rows]
         stale = rows[(self._pred_key[rows, 0] != t) | (self._pred_key[rows, 1] != ver)]
         if stale.size:
-            pieces = self.store.windows(stale, t, t + self.H).alltrajectory_pieces()
+            pieces = self.store.windows(stale, t, t + self.H).all_pieces()
             for j, pc in zip(stale.tolist(), pieces, strict=True):
                 self._pred[j] = pieces_trajectory(pc)
             self._pred_key[stale, 0] = t
@@ -264,7 +264,7 @@ class _Planning:
             win = self.store.windows(need, t, t + self.H)
             k = nb.shape[1]
             mean = win.combine(inv.reshape(todo.shape[0], k), np.full(k, 1.0 / k))
-            for i, pc in zip(todo.tolist(), mean.alltrajectory_pieces(), strict=True):
+            for i, pc in zip(todo.tolist(), mean.all_pieces(), strict=True):
                 self._centre[i] = pieces_trajectory(pc)
             self._centre_t[todo] = t
             self._centre_nb[todo] = nb[stale]
@@ -347,7 +347,7 @@ class _Planning:
             moved = np.array([i for i in new if t > self.start[i] + TIME_ATOL * (1.0 + t)],
                              dtype=np.int64)
             if moved.size:
-                done = self.store.windows(moved, self.start[moved], t).alltrajectory_pieces()
+                done = self.store.windows(moved, self.start[moved], t).all_pieces()
                 for i, pc in zip(moved.tolist(), done, strict=True):
                     self.segments[i].append(pc)
         for i, pieces in new.items():
@@ -486,7 +486,7 @@ def _run_planning(config, controller, rec: _Recorder, p, v, tick):
             for tc, i in clock:
                 eng.replan([i], tc, {i: "periodic"}, at_tick=False)
         tick(s + 1)
-    last = eng.store.windows(np.arange(n), eng.start, float(times[-1])).alltrajectory_pieces()
+    last = eng.store.windows(np.arange(n), eng.start, float(times[-1])).all_pieces()
     motions = [concat_pieces(eng.segments[i] + [last[i]]) for i in range(n)]
     return motions, eng.slack_total
 

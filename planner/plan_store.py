@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from primitives import kernels
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import TIME_ATOL
 from primitives.trajectory import Trajectory
@@ -37,20 +38,14 @@ HERMITE_PIECES: int = 8
 Pieces = tuple[np.ndarray, np.ndarray]
 
 
-def _hermitetrajectory_pieces(arc, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+def _hermite_pieces(arc, pieces: int) -> tuple[np.ndarray, np.ndarray]:
     """Quintic Hermite interpolant of a non-polynomial arc (p, v, u matched at the ends)."""
     breaks = np.linspace(arc.t0, arc.t1, pieces + 1)
     p, v, u = arc.position(breaks), arc.velocity(breaks), arc.control(breaks)
-    coeffs = []
-    for q in range(pieces):
-        h = breaks[q + 1] - breaks[q]
-        p0, v0, a0 = p[q], v[q], u[q]
-        p1, v1, a1 = p[q + 1], v[q + 1], u[q + 1]
-        c3 = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h * h) / (2 * h**3)
-        c4 = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h * h) / (2 * h**4)
-        c5 = (12 * (p1 - p0) - 6 * (v1 + v0) * h - (a0 - a1) * h * h) / (2 * h**5)
-        coeffs.append(np.stack([p0, v0, 0.5 * a0, c3, c4, c5]))
-    return breaks, np.array(coeffs)
+    h = np.diff(breaks)[:, None]
+    c3, c4, c5 = kernels.quintic_hermite()(h, p[:-1], v[:-1], u[:-1], p[1:], v[1:], u[1:])
+    coeffs = np.stack([p[:-1], v[:-1], 0.5 * u[:-1], c3, c4, c5], axis=1)
+    return breaks, coeffs
 
 
 def trajectory_pieces(traj: Trajectory) -> Pieces:
@@ -65,13 +60,13 @@ def trajectory_pieces(traj: Trajectory) -> Pieces:
             coeffs[q, : a.coeffs.shape[0]] = a.coeffs
         return np.array(traj.breaks, dtype=float), coeffs
     if traj.is_polynomial:
-        return traj.polynomialtrajectory_pieces()
+        return traj.polynomial_pieces()
     parts = []
     for arc in traj.arcs:
         try:
-            b, c = arc.polynomialtrajectory_pieces()
+            b, c = arc.polynomial_pieces()
         except NotImplementedError:
-            b, c = _hermitetrajectory_pieces(arc, HERMITE_PIECES)
+            b, c = _hermite_pieces(arc, HERMITE_PIECES)
         parts.append((b, c))
     return concat_pieces(parts)
 
@@ -203,7 +198,7 @@ class Windows:
     def __init__(self, breaks: np.ndarray, coeffs: np.ndarray):
         self.breaks, self.coeffs = breaks, coeffs
 
-    def alltrajectory_pieces(self) -> list[Pieces]:
+    def all_pieces(self) -> list[Pieces]:
         """Every row as compact pieces: no piece shorter than the time tolerance (its
         neighbour absorbs it), no trailing zero coefficients."""
         b, c = self.breaks, self.coeffs

@@ -27,6 +27,7 @@ __all__ = [
     "tracking_entry",
     "tracking_entry_weights",
     "terminal_touch",
+    "quintic_hermite",
     "slack_basis",
     "slack_boundary",
     "saturated_integrals",
@@ -114,6 +115,13 @@ def terminal_touch():
     """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``."""
     return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
                              ("a", "b", "offset", "multiplier"))
+
+
+@cache
+def quintic_hermite():
+    """``(h, p0, v0, u0, p1, v1, u1) -> (c3, c4, c5)`` per axis, NumPy back end (broadcasts)."""
+    return symbolic.generate(symbolic.quintic_hermite(), ("h", "p0", "v0", "u0", "p1", "v1", "u1"),
+                             ("c3", "c4", "c5"))
 
 
 def _matrix_kernel(derivation, args, name):

@@ -32,6 +32,7 @@ __all__ = [
     "tracking_entry",
     "terminal_touch",
     "coast",
+    "quintic_hermite",
     "tracking_arc",
     "slack_arc",
     "saturated_arc",
@@ -337,6 +338,34 @@ def coast() -> Derivation:
         {"control": arc["control"].subs(sol), "velocity": arc["velocity"].subs(sol),
          "position": arc["position"].subs(sol), "energy": arc["energy"].subs(sol)},
         notes="A final unconstrained arc of Problem 1 is a coast.",
+    )
+
+
+@cache
+def quintic_hermite() -> Derivation:
+    """The quintic matching position, velocity and control at both ends of a piece (one axis).
+
+    Not an arc of Problem 1: the interpolant with which a motion that is not polynomial (the
+    exponential penalty arc) is recorded as polynomial pieces, so that exact distance and
+    energy checks along the recorded motion stay root-finding problems. With
+    ``x(tau) = p0 + v0 tau + u0 tau**2 / 2 + c3 tau**3 + c4 tau**4 + c5 tau**5`` the three
+    end conditions at ``tau = h`` are linear in ``(c3, c4, c5)``.
+    """
+    tau, h = sp.symbols("tau h", real=True, positive=True)
+    p0, v0, u0, p1, v1, u1 = sp.symbols("p_0 v_0 u_0 p_1 v_1 u_1", real=True)
+    c3, c4, c5 = sp.symbols("c_3 c_4 c_5", real=True)
+    x = p0 + v0 * tau + u0 * tau**2 / 2 + c3 * tau**3 + c4 * tau**4 + c5 * tau**5
+    conds = [sp.Eq(x.subs(tau, h), p1), sp.Eq(sp.diff(x, tau).subs(tau, h), v1),
+             sp.Eq(sp.diff(x, tau, 2).subs(tau, h), u1)]
+    sol = sp.solve(conds, [c3, c4, c5], dict=True)[0]
+    return _derivation(
+        "quintic Hermite interpolant",
+        {"tau": tau, "h": h, "p0": p0, "v0": v0, "u0": u0, "p1": p1, "v1": v1, "u1": u1,
+         "c3": c3, "c4": c4, "c5": c5},
+        {"position": x, "end_conditions": conds},
+        {"c3": sp.factor(sol[c3]), "c4": sp.factor(sol[c4]), "c5": sp.factor(sol[c5]),
+         "position": x.subs(sol)},
+        notes="Local coefficients of one piece; the first three are p0, v0 and u0 / 2.",
     )
 
 

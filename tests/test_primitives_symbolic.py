@@ -19,7 +19,7 @@ DERIVATIONS = [symbolic.unconstrained_arc, symbolic.cubic_bvp, symbolic.cubic_bv
                symbolic.free_position_fixed_velocity,
                symbolic.tracking_entry, symbolic.terminal_touch, symbolic.tracking_arc,
                symbolic.slack_arc, symbolic.saturated_arc, symbolic.speed_limit_arc,
-               symbolic.tangency, symbolic.theorem_1]
+               symbolic.quintic_hermite, symbolic.tangency, symbolic.theorem_1]
 
 
 @pytest.mark.parametrize("fn", DERIVATIONS, ids=lambda f: f.__name__)
