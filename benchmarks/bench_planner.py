@@ -77,8 +77,8 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(args.seed)
     params = Params(R=R, D=D, horizon=T)
     cases = [make_case(rng) for _ in range(args.cases)]
-    p0, v0, c, nb = cases[0]
-    plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)  # compile the kernels
+    for p0, v0, c, nb in cases[:10]:  # compile the kernels every structure uses
+        plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
     ref = numpy_reference()
 
     wall, cpu, structs, plans = [], [], [], []
@@ -127,16 +127,18 @@ def main(argv=None) -> int:
     print(f"| all | {np.median(wall) * 1e6:.0f} us | {np.quantile(wall, 0.9) * 1e6:.0f} us | "
           f"{wall.max() * 1e6:.0f} us | {np.median(cpu) * 1e6:.0f} us |")
     by = defaultdict(list)
-    for s, w in zip(structs, wall, strict=True):
-        by[s].append(w)
-    for s, ws in sorted(by.items(), key=lambda x: -len(x[1])):
-        ws = np.array(ws)
+    for s, w, c in zip(structs, wall, cpu, strict=True):
+        by[s].append((w, c))
+    for s, wc in sorted(by.items(), key=lambda x: -len(x[1])):
+        ws, cs = np.array(wc).T
         print(f"| {s} ({len(ws)}) | {np.median(ws) * 1e6:.0f} us | "
-              f"{np.quantile(ws, 0.9) * 1e6:.0f} us | {ws.max() * 1e6:.0f} us | |")
-    r = np.array(ratios)
-    rc = np.array(ratios_cpu)
-    print(f"\noracle (grid {args.grid}, SLSQP, same constraints) on {len(r)} of the cases: "
-          f"median {np.median(orc_times):.3f} s; ratio oracle/planner per case (wall) median "
+              f"{np.quantile(ws, 0.9) * 1e6:.0f} us | {ws.max() * 1e6:.0f} us | "
+              f"{np.median(cs) * 1e6:.0f} us |")
+    r = np.array(ratios) if ratios else np.full(1, np.nan)
+    rc = np.array(ratios_cpu) if ratios_cpu else np.full(1, np.nan)
+    orc = np.median(orc_times) if orc_times else np.nan
+    print(f"\noracle (grid {args.grid}, SLSQP, same constraints) on {len(ratios)} of the cases: "
+          f"median {orc:.3f} s; ratio oracle/planner per case (wall) median "
           f"{np.median(r):.0f}x, smallest {r.min():.0f}x; (CPU) median {np.median(rc):.0f}x, "
           f"smallest {rc.min():.0f}x")
     print(f"\nplan_many on {len(cases)} boids: {t_many * 1e3:.1f} ms; {len(cases)} plan calls: "

@@ -207,7 +207,7 @@ def min_over(f: np.ndarray, h: np.ndarray, *, ceiling: float = np.inf
 
 
 def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.ndarray,
-                decide: np.ndarray | None = None
+                decide: np.ndarray | None = None, strides=None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact largest value of each group of rows (one call for several constraints).
 
@@ -221,8 +221,12 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
     floors : array, shape (g,)
         Values below the group's floor need not be exact (see :func:`max_over`).
     decide : array of bool, shape (g,), optional
-        Groups for which only the side of the floor matters: once an end value is above
-        the floor, that value is returned (a lower bound of the maximum) without roots.
+        Groups for which only the side of the floor and the row holding the maximum
+        matter: once an end value is above the floor, that value is returned (a lower bound
+        of the maximum) without roots, unless a row of another owner might exceed it.
+    strides : sequence of int, shape (g,), optional
+        Row ``r`` of group ``k`` belongs to owner ``(r - bounds[k]) // strides[k]`` (e.g.
+        one neighbour's pieces); by default every row of a group has the same owner.
 
     Returns
     -------
@@ -242,12 +246,22 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
     else:
         best = np.maximum.reduceat(endmax, starts)
         top = np.maximum.reduceat(ub, starts)
+    if (top <= floors).all():  # every group below its floor: bounds are the answer
+        return _per_group(bounds, endmax, np.where(e0 >= e1, 0.0, h), top, floors)
     level = np.maximum(best, floors)
-    if decide is not None:
-        level[decide & (best > floors)] = np.inf  # settled: over the floor already
     slack = 1e-13 * (1.0 + np.abs(b).max(axis=1))
     need = (ub > endmax + slack) & (ub > (level[0] if ng == 1 else np.repeat(
         level, np.diff(bounds))))
+    if decide is not None:
+        for k in np.flatnonzero(decide & (best > floors)).tolist():
+            # Over the floor already: settled unless another owner's row may be larger.
+            a, z = int(bounds[k]), int(bounds[k + 1])
+            nk = np.flatnonzero(need[a:z])
+            if nk.size and strides is not None:
+                own = int(endmax[a:z].argmax()) // strides[k]
+                if (nk // strides[k] != own).any():
+                    continue
+            need[a:z] = False
     vals = endmax
     taus = np.where(e0 >= e1, 0.0, h)
     rows = np.flatnonzero(need)
@@ -277,6 +291,13 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
         better = v > vals[rows]
         vals[rows[better]] = v[better]
         taus[rows[better]] = roots[ar, j][better]
+    return _per_group(bounds, vals, taus, top, floors)
+
+
+def _per_group(bounds, vals, taus, top, floors):
+    """Each group's largest value, where and which row (its Bernstein ``top`` instead when
+    the group is below its floor and the top is larger: a bound)."""
+    ng = bounds.shape[0] - 1
     out_v = np.empty(ng)
     out_t = np.empty(ng)
     out_r = np.empty(ng, dtype=int)

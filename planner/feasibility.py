@@ -98,8 +98,10 @@ class Check:
     ``task`` is ``max g``, ``safety`` is ``min |p_j - p|^2 - 4R^2`` (``+inf`` without
     neighbours), ``speed`` and ``control`` are the largest ``|v|`` and ``|u|``; each ``*_time``
     is when (absolute time). When the check was run in bound mode (``exact=False``) a value
-    on the safe side of its limit may be only a bound (its time is then ``NaN``); ``exact``
-    tells whether every value is the exact extremum over the whole horizon.
+    on the safe side of its limit may be only a bound (its time is then ``NaN``), and a value
+    over its limit may be any value over it (for safety, ``neighbour`` is still the one that
+    comes closest); ``exact`` tells whether every value is the exact extremum over the whole
+    horizon.
     """
 
     task: float
@@ -213,7 +215,7 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
         np.negative(f, out=f)
         f[:, 0] += 4.0 * prm.R * prm.R
         groups.append(f)
-        hs.append(np.tile(h, J) if G > 1 else np.repeat(h, J))
+        hs.append(np.concatenate([h] * J))
         floors.append(-np.inf if exact else SAFETY_ATOL)
         names.append("safety")
     if exact or prm.v_max is not None:
@@ -226,9 +228,9 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
         hs.append(h)
         floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
         names.append("control")
-    # In bound mode a violated task, speed or control constraint is settled by any value
-    # over its limit; the safety value stays exact (its neighbour names the binding one).
-    decide = [not exact and name != "safety" for name in names]
+    # In bound mode a violated constraint is settled by any value over its limit (for
+    # safety, once no other neighbour can be closer: its neighbour names the binding one).
+    decide = [not exact] * len(names)
     return _Rows(groups, hs, floors, decide, names, grid, g, task_rows, end_only, G, prm,
                  exact and task_from is None and neighbours)
 
@@ -260,16 +262,22 @@ def _evaluate(all_rows: list[_Rows]) -> list[Check]:
     groups = [x for r in all_rows for x in r.groups]
     q = max(x.shape[1] for x in groups)
     sizes = [x.shape[0] for x in groups]
-    f_all = np.zeros((sum(sizes), q))
-    k = 0
-    for x in groups:
-        f_all[k:k + x.shape[0], : x.shape[1]] = x
-        k += x.shape[0]
-    h_all = np.concatenate([x for r in all_rows for x in r.hs])
+    if len(groups) == 1 or all(x.shape[1] == q for x in groups):
+        f_all = groups[0] if len(groups) == 1 else np.concatenate(groups)
+    else:
+        f_all = np.zeros((sum(sizes), q))
+        k = 0
+        for x in groups:
+            f_all[k:k + x.shape[0], : x.shape[1]] = x
+            k += x.shape[0]
+    hs = [x for r in all_rows for x in r.hs]
+    h_all = hs[0] if len(hs) == 1 else np.concatenate(hs)
     floors = np.array([x for r in all_rows for x in r.floors])
     decide = np.array([x for r in all_rows for x in r.decide])
     bounds = np.array([0] + sizes).cumsum()
-    vals, taus, rows = extrema.grouped_max(f_all, h_all, bounds, floors, decide)
+    strides = [r.G if name == "safety" else f_all.shape[0]
+               for r in all_rows for name in r.names]
+    vals, taus, rows = extrema.grouped_max(f_all, h_all, bounds, floors, decide, strides)
     out, k = [], 0
     for r in all_rows:
         n = len(r.groups)
@@ -290,7 +298,8 @@ def check(problem: Problem, plan: pc.Pieces, *, exact: bool = True,
         The candidate's pieces on ``[t0, tf]``.
     exact : bool
         ``True``: every value is the exact extremum. ``False``: values on the safe side of
-        their limit may be bounds only (cheaper; enough to decide feasibility).
+        their limit may be bounds only, values over it any value over it (cheaper; enough to
+        decide feasibility and to name the closest neighbour).
     neighbours : bool
         Check the safety constraint (``False`` skips it and reports ``+inf``).
     task_from : float, optional

@@ -69,10 +69,9 @@ def _raw_pieces(name: str, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """``traj.polynomial_pieces()``, read straight from the arcs when they are single
     polynomial pieces (cubics, coasts: the common case of a prediction)."""
     arcs = traj.arcs
+    if len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE:
+        return traj.breaks, arcs[0].coeffs[None]
     if all(type(a) in _SINGLE_PIECE for a in arcs):
-        if len(arcs) == 1:
-            a = arcs[0]
-            return np.array([a.t0, a.t1]), a.coeffs[None]
         m1 = max(a.coeffs.shape[0] for a in arcs)
         coeffs = np.zeros((len(arcs), m1, arcs[0].coeffs.shape[1]))
         for k, a in enumerate(arcs):
@@ -120,11 +119,12 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
     names = ["centre"] + [f"neighbours[{j}]" for j in range(len(nbs))]
     problem = Problem.build(t0, tf, p0, v0, parts, params, term, names)
     if nbs:
-        gaps = np.linalg.norm(problem.neighbour_grid[:, 0, 0] - p0, axis=1)
-        j = int(np.argmin(gaps))
-        if gaps[j] <= COINCIDENT_ATOL * (1.0 + params.R):
+        dd = problem.neighbour_grid[:, 0, 0] - p0
+        gaps = np.einsum("jd,jd->j", dd, dd)
+        j = int(gaps.argmin())
+        if gaps[j] <= (COINCIDENT_ATOL * (1.0 + params.R)) ** 2:
             raise ValueError(f"neighbours[{j}] coincides with the boid at t0={t0!r} "
-                             f"(distance {float(gaps[j])!r})")
+                             f"(distance {float(np.sqrt(gaps[j]))!r})")
     return problem
 
 
@@ -170,21 +170,24 @@ def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
     active at ``t0`` and worsening (``g = 0, g' > 0`` or margin ``0``, margin' ``< 0``): no
     finite control can keep it then, since ``u`` enters only at second order."""
     prm = problem.params
-    s = problem.p0 - problem.centre.coeffs[0, 0]
-    w = problem.v0 - problem.centre.coeffs[0, 1]
-    g0 = float(s @ s) - prm.D**2
-    task_lost = g0 > -TASK_ATOL and 2.0 * float(s @ w) > TANGENT_RTOL * prm.D * (
-        float(np.sqrt(w @ w)) + prm.D / problem.horizon)
+    # Offsets of the centre (row 0) and of every neighbour from the boid at t0.
+    x0 = problem.refs[:, 0]
+    dd = x0[:, 0] - problem.p0
+    dw = x0[:, 1] - problem.v0
+    sq = np.einsum("jd,jd->j", dd, dd)
+    rate = 2.0 * np.einsum("jd,jd->j", dd, dw)
+    speed = np.sqrt(np.einsum("jd,jd->j", dw, dw))
+    g0 = float(sq[0]) - prm.D**2
+    task_lost = g0 > -TASK_ATOL and float(rate[0]) > TANGENT_RTOL * prm.D * (
+        float(speed[0]) + prm.D / problem.horizon)
     m0, safety_lost = np.inf, False
-    if problem.neighbours:
-        dd = problem.neighbour_grid[:, 0, 0] - problem.p0
-        dw = problem.neighbour_grid[:, 0, 1] - problem.v0
-        m = np.einsum("jd,jd->j", dd, dd) - 4.0 * prm.R**2
-        m0 = float(np.min(m))
-        rate = 2.0 * np.einsum("jd,jd->j", dd, dw)
-        lost = (m < SAFETY_ATOL) & (rate < -TANGENT_RTOL * prm.R * (
-            np.sqrt(np.einsum("jd,jd->j", dw, dw)) + prm.R / problem.horizon))
-        safety_lost = bool(np.any(lost))
+    if sq.shape[0] > 1:
+        m = sq[1:] - 4.0 * prm.R**2
+        m0 = float(m.min())
+        if m0 < SAFETY_ATOL:
+            lost = (m < SAFETY_ATOL) & (rate[1:] < -TANGENT_RTOL * prm.R * (
+                speed[1:] + prm.R / problem.horizon))
+            safety_lost = bool(lost.any())
     return g0, m0, task_lost, safety_lost
 
 
@@ -309,6 +312,9 @@ def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:
     base = cd.coast(problem) if problem.terminal is None else cd.boundary_bvp(problem)
     best, margin = base, check(problem, base.pieces).safety
     for cand, chk in rejected:
-        if chk.speed_ok and chk.control_ok and chk.safety > margin + 1e-12:
-            best, margin = cand, chk.safety
+        if chk.speed_ok and chk.control_ok:
+            if not chk.exact:  # a violated margin from a bound-mode check is not the least
+                chk = check(problem, cand.pieces)
+            if chk.safety > margin + 1e-12:
+                best, margin = cand, chk.safety
     return best

@@ -311,10 +311,12 @@ def on_grid(p: Pieces, grid: np.ndarray, m1: int | None = None) -> np.ndarray:
     -------
     array, shape (G, m1, d)
     """
+    c = p.coeffs if m1 is None else pad_degree(p.coeffs, m1)
+    if p.breaks.shape[0] == grid.shape[0] and (p.breaks == grid).all():
+        return c if c is not p.coeffs else c.copy()
     starts = grid[:-1]
     mids = 0.5 * (grid[:-1] + grid[1:])
     idx = np.clip(np.searchsorted(p.breaks, mids, side="right") - 1, 0, p.coeffs.shape[0] - 1)
-    c = p.coeffs if m1 is None else pad_degree(p.coeffs, m1)
     h = starts - p.breaks[idx]
     if not h.any():  # already expanded at the grid's starts (a zero shift is the identity)
         return c[idx]
