@@ -31,7 +31,8 @@ from primitives.trajectory import Trajectory
 from . import pieces as pc
 from .feasibility import Problem
 
-__all__ = ["Candidate", "coast", "terminal_touch", "boundary_bvp", "tracking"]
+__all__ = ["Candidate", "coast", "coast_end_offset", "terminal_touch", "boundary_bvp",
+           "tracking"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,11 +73,17 @@ def coast(problem: Problem) -> Candidate:
     return Candidate("coast", (arc,), _cubic_pieces(arc), 0.0, True)
 
 
-def terminal_touch(problem: Problem) -> Candidate | None:
+def coast_end_offset(problem: Problem) -> np.ndarray:
+    """``W = p0 + v0 T - c(tf)``: where the coast ends relative to the centre, shape (d,)."""
+    return problem.p0 + problem.v0 * problem.horizon - problem.centre_at(problem.tf)
+
+
+def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candidate | None:
     """The cubic ending on the task circle at ``tf`` with ``u(tf) = 0`` (``None`` if the
-    coast ends inside the circle or exactly at the centre)."""
+    coast ends inside the circle or exactly at the centre); ``offset`` is
+    :func:`coast_end_offset` when the caller has it."""
     T = problem.horizon
-    W = problem.p0 + problem.v0 * T - problem.centre_at(problem.tf)
+    W = coast_end_offset(problem) if offset is None else offset
     Wn = float(np.sqrt(W @ W))
     if Wn <= problem.params.D or Wn == 0.0:
         return None

@@ -209,7 +209,9 @@ def _deep(problem: Problem, point: Point) -> bool:
 
 
 def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]], list]:
-    """Feasible hard candidates (cheapest first) and the infeasible ones with their checks."""
+    """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
+    (the check is ``None`` for a coast known infeasible from its end point when the
+    terminal touch won: it was not needed)."""
     feasible: list[tuple[cd.Candidate, Check]] = []
     rejected: list[tuple[cd.Candidate, Check]] = []
 
@@ -223,11 +225,20 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
 
     if problem.terminal is None:
         base = cd.coast(problem)
-        if consider(base):
-            return feasible, rejected
-        tt = cd.terminal_touch(problem)
-        if consider(tt):
-            return feasible, rejected
+        W = cd.coast_end_offset(problem)
+        if float(W @ W) - problem.params.D ** 2 > 2.0 * TASK_ATOL:
+            # The coast ends outside the circle, so it is infeasible: try the terminal touch
+            # first and check the coast only if that fails too (for its binding neighbour).
+            tt = cd.terminal_touch(problem, W)
+            rejected.append((base, None))
+            if consider(tt):
+                return feasible, rejected
+            rejected[0] = (base, check(problem, base.pieces, exact=False))
+        else:
+            if consider(base):
+                return feasible, rejected
+            if consider(cd.terminal_touch(problem, W)):
+                return feasible, rejected
         initial: tuple[Point, ...] = ()
     else:
         if consider(cd.boundary_bvp(problem)):
