@@ -98,8 +98,13 @@ def _bernstein_matrix(n: int) -> np.ndarray:
 def bernstein(f: np.ndarray, h: np.ndarray) -> np.ndarray:
     """Bernstein coefficients of the rows of ``f (n, q)`` (ascending) on ``[0, h_r]``."""
     q = f.shape[1]
-    scaled = f * (h[:, None] ** np.arange(q))
+    scaled = f * (h[:, None] ** _exponents(q))
     return scaled @ _bernstein_matrix(q)
+
+
+@cache
+def _exponents(q: int) -> np.ndarray:
+    return np.arange(q)
 
 
 def upper_bounds(f: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -247,7 +252,7 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
         best = np.maximum.reduceat(endmax, starts)
         top = np.maximum.reduceat(ub, starts)
     if (top <= floors).all():  # every group below its floor: bounds are the answer
-        return _per_group(bounds, endmax, np.where(e0 >= e1, 0.0, h), top, floors)
+        return _per_group(bounds, endmax, None, top, floors, e0, e1, h)
     level = np.maximum(best, floors)
     slack = 1e-13 * (1.0 + np.abs(b).max(axis=1))
     need = (ub > endmax + slack) & (ub > (level[0] if ng == 1 else np.repeat(
@@ -294,9 +299,10 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
     return _per_group(bounds, vals, taus, top, floors)
 
 
-def _per_group(bounds, vals, taus, top, floors):
+def _per_group(bounds, vals, taus, top, floors, e0=None, e1=None, h=None):
     """Each group's largest value, where and which row (its Bernstein ``top`` instead when
-    the group is below its floor and the top is larger: a bound)."""
+    the group is below its floor and the top is larger: a bound). Without ``taus`` the
+    values are end values and the time is the end that holds it (``e0``, ``e1``, ``h``)."""
     ng = bounds.shape[0] - 1
     out_v = np.empty(ng)
     out_t = np.empty(ng)
@@ -306,8 +312,10 @@ def _per_group(bounds, vals, taus, top, floors):
     for k in range(ng):
         a, z = bl[k], bl[k + 1]
         r = a + int(vals[a:z].argmax())
-        if tl[k] <= fl[k] and tl[k] > vals[r]:  # below the floor: a bound suffices
+        v = float(vals[r])
+        if tl[k] <= fl[k] and tl[k] > v:  # below the floor: a bound suffices
             out_v[k], out_t[k], out_r[k] = tl[k], np.nan, r
         else:
-            out_v[k], out_t[k], out_r[k] = vals[r], taus[r], r
+            tau = taus[r] if taus is not None else (0.0 if e0[r] >= e1[r] else h[r])
+            out_v[k], out_t[k], out_r[k] = v, tau, r
     return out_v, out_t, out_r

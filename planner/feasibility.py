@@ -238,8 +238,9 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
 def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
     out = {"task": (-np.inf, np.nan), "safety": (np.inf, np.nan, -1),
            "speed": (np.nan, np.nan), "control": (np.nan, np.nan)}
+    vals, taus, rows, bounds = vals.tolist(), taus.tolist(), rows.tolist(), bounds.tolist()
     for k, name in enumerate(r.names):
-        local = int(rows[k] - bounds[k])
+        local = rows[k] - bounds[k]
         if name == "task":
             piece = local if r.task_rows is None else int(r.task_rows[local])
             if r.end_only:

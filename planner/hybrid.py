@@ -58,9 +58,11 @@ _SINGLE_PIECE = (PolynomialArc, Cubic, Coast)
 def _trajectory(name: str, traj, d: int | None) -> Trajectory:
     if not isinstance(traj, Trajectory):
         raise TypeError(f"{name} must be a primitives.Trajectory, got {type(traj).__name__}")
-    if d is not None and traj.dim != d:
+    arcs = traj.arcs
+    simple = len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE  # one polynomial piece
+    if d is not None and (arcs[0].coeffs.shape[1] if simple else traj.dim) != d:
         raise ValueError(f"{name} must have dimension {d}, got {traj.dim}")
-    if not traj.is_polynomial:
+    if not simple and not traj.is_polynomial:
         raise ValueError(f"{name} must be polynomial in time, got arc kinds {traj.kinds}")
     return traj
 

@@ -252,7 +252,7 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
             single = False
     m1 = max(c.shape[1] for _, c in parts)
     if single:  # the common case of predictions: the grid is the horizon itself
-        allc = np.stack([c[0] if c.shape[1] == m1 else pad_degree(c, m1)[0]
+        allc = np.array([c[0] if c.shape[1] == m1 else pad_degree(c, m1)[0]
                          for _, c in parts])
         h = np.array([t0 - b[0] for b, _ in parts])
         return np.array([t0, tf]), (shift(allc, h) if h.any() else allc)[:, None]
