@@ -233,3 +233,11 @@ def test_packed_boid_keeps_its_task_constraint_hard():
     orc = _oracle(PACKED_PLAN, PACKED_PARAMS, initial=out.trajectory.control(times))
     assert orc.success
     assert out.energy <= 1.02 * orc.energy
+
+
+def test_safety_touch_crossing_neighbour_matches_the_optimum():
+    # was 5.5 % above the oracle while a moved safety point kept its first half-space
+    from verification.claim import PASS
+    from verification.claims.planner_guarantees import check_uncertified, safety_touch_example
+
+    assert check_uncertified(safety_touch_example()).status == PASS

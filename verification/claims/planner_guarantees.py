@@ -13,6 +13,7 @@ from ..exact import CentreSegment, largest_g, safety_margin
 from ..planning import case_centre, oracle_for, plan_case
 from ..strategies import planning_cases
 from ..tolerances import ORACLE_ATOL, ORACLE_RTOL, SAFETY_ATOL
+from ._captured import packed_boid_example
 
 __all__ = [
     "summary_example",
@@ -236,8 +237,13 @@ UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="DESIGN.
                     statement=UNCERTIFIED_STATEMENT, check=check_uncertified,
                     strategy=lambda prof: planning_cases(prof, kinds=("task", "safety")),
                     verdict=COUNTEREXAMPLE,
-                    pinned=(Pinned("neighbour crossing the path, safety touch",
-                                   safety_touch_example),),
+                    pinned=(Pinned("packed boid from a flock run (default scenario, seed 19, "
+                                   "t = 5.25 s)", packed_boid_example),),
                     budget={"ci": 3, "thorough": 20, "ci-shrink": 4, "thorough-shrink": 8},
                     note="Plans that are not certified can cost more than the independent "
-                         "optimum; the report gives the measured gap.")
+                         "optimum; the report gives the measured gap. Pinned: a boid packed "
+                         "against two neighbours, where the touch-set search takes the wrong "
+                         "side of them (33.7 J against 0.215 J). The earlier pin, a neighbour "
+                         "crossing the path (5.5 % above the optimum while moved safety points "
+                         "kept their first half-space), now matches the oracle and is a "
+                         "regression test (tests/test_planner_regressions.py).")
