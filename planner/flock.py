@@ -11,7 +11,10 @@ method, through one of two small protocols:
   ``message``. The default, :class:`HybridPlanner`, calls :func:`planner.plan`. The loop
   runs decentralised MPC: every boid predicts its neighbours with their latest plans
   (extended by coasting past their end), takes the mean of its k neighbours' predictions as
-  its centre (:func:`primitives.mean_trajectory`), and replans
+  its centre (as :func:`primitives.mean_trajectory` would, exact pieces on the union of
+  the breakpoints), keeps ``2R`` from its safety neighbours (its k nearest and every boid j
+  with ``|p_i - p_j| <= 2R + (s_i + s_j) replan_period``, ``s`` the exact largest speed of
+  a plan over the next period), and replans
 
   - periodically, at most ``replan_period`` after its previous plan, and
   - with ``policy="event"`` also when its neighbourhood switches, or when its current plan
@@ -20,12 +23,18 @@ method, through one of two small protocols:
     changed since it last planned (new information).
 
   Simultaneous action is resolved by ``order="sequential"`` (the boids due at one instant
-  plan colour class by colour class of a greedy colouring of the symmetrised k-NN graph;
-  within a class all see the same predictions, and no two boids of a class are
-  neighbours) or ``order="asynchronous"`` (every boid on its own clock, shifted by a
-  seeded phase in ``[0, replan_period)``; boids due at the same instant plan one after the
-  other in a seeded priority order). States advance exactly along the piecewise-polynomial
-  plans, and the executed motion of every boid is kept as polynomial pieces.
+  plan colour class by colour class of a greedy colouring of the symmetrised k-NN graph
+  joined with the safety-neighbour graph; within a class all see the same predictions,
+  and no two boids of a class are neighbours or safety neighbours) or
+  ``order="asynchronous"`` (every boid on its own clock, shifted by a seeded phase in
+  ``[0, replan_period)``; boids due at the same instant plan one after the other in a
+  seeded priority order). States advance exactly along the piecewise-polynomial
+  plans, and the executed motion of every boid is kept as polynomial pieces. A plan whose
+  status is ``"infeasible"`` is not adopted: the boid keeps its previous plan.
+
+  Plans are stored as padded piece arrays with a version per boid, and what is derived from
+  them is cached on the versions (see :class:`_Planning`), so the loop costs well under a
+  millisecond per plan (``benchmarks/bench_flock.py``).
 
 * a **reactive controller** (:class:`ReactiveController`): ``control(positions,
   velocities, neighbours) -> u`` for the whole flock, held constant over each step of
@@ -65,7 +74,7 @@ from .flock_config import (
     initial_flock,
 )
 from .metrics import CONTACT_ATOL, compute_metrics, energy_per_boid
-from .neighbourhoods import colour_classes, greedy_colouring, knn, neighbourhood_switches
+from .neighbourhoods import knn, neighbourhood_switches
 from .plan_store import (
     HERMITE_PIECES,
     Pieces,
@@ -234,7 +243,6 @@ class _Planning:
         self._centre_t = np.full(n, np.nan)
         self._centre_nb = np.full((n, k), -1, dtype=np.int64)
         self._centre_ver = np.full((n, k), -1, dtype=np.int64)
-        self._colouring: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         self.slack_total = 0.0
         self.rng = np.random.default_rng(config.seed + 1)
         self.priority = self.rng.permutation(n)
@@ -298,6 +306,13 @@ class _Planning:
         rows, cols = code // n, code % n
         self.adj_cols = cols
         self.adj_ptr = np.concatenate(([0], np.cumsum(np.bincount(rows, minlength=n))))
+        # who may not plan in one batch: safety candidates and k-NN neighbours either way
+        nb = self.rec.nb
+        ki, kj = np.repeat(np.arange(n), nb.shape[1]), nb.ravel()
+        both = np.unique(np.concatenate((code, ki * n + kj, kj * n + ki)))
+        self.conflict_cols = both % n
+        self.conflict_ptr = np.concatenate(([0], np.cumsum(np.bincount(both // n,
+                                                                       minlength=n))))
         self._safety: dict[int, np.ndarray] = {}
         self._p, self._v, self._acc = p, v, acc
 
@@ -416,23 +431,29 @@ class _Planning:
 
     # -- the schedule ------------------------------------------------------------------------
     def batches(self, due: np.ndarray) -> list[list[int]]:
-        """Order the boids due at one instant into batches of simultaneous planners."""
+        """Order the boids due at one instant into batches of simultaneous planners.
+
+        Sequential order: a greedy colouring (in index order) of the due boids in the graph
+        of k-NN neighbourhoods (either way) and safety candidates of :meth:`begin`, colour
+        by colour; no boid plans against the old plan of a boid that could reach it or that
+        is its neighbour. Call :meth:`begin` for this instant first.
+        """
         if not due.size:
             return []
         if self.config.order == "asynchronous":
             rank = np.empty_like(self.priority)
             rank[self.priority] = np.arange(self.priority.size)
             return [[int(i)] for i in due[np.argsort(rank[due])]]
-        if self._colouring[0] is not self.rec.nb:
-            self._colouring = (self.rec.nb, greedy_colouring(self.rec.nb))
-        chosen = np.zeros(self.n, dtype=bool)
-        chosen[due] = True
-        out = []
-        for members in colour_classes(self._colouring[1]):
-            batch = [int(i) for i in members if chosen[i]]
-            if batch:
-                out.append(batch)
-        return out
+        colour = np.full(self.n, -1, dtype=np.int64)
+        ptr, cols = self.conflict_ptr, self.conflict_cols
+        for i in np.sort(due).tolist():
+            taken = colour[cols[ptr[i]: ptr[i + 1]]]
+            used = np.zeros(taken.size + 1, dtype=bool)
+            used[taken[(taken >= 0) & (taken <= taken.size)]] = True
+            colour[i] = int(np.argmin(used))
+        picked = colour[due]
+        return [sorted(due[picked == c].tolist()) for c in range(int(picked.max()) + 1)
+                if np.any(picked == c)]
 
 
 def _run_planning(config, controller, rec: _Recorder, p, v, tick):
