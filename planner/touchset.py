@@ -61,8 +61,14 @@ from .plan_tolerances import (
     TOUCH_TIME_ATOL,
 )
 
-__all__ = ["Point", "TouchSet", "plan_touch_set"]
+__all__ = ["Point", "SIDE_SEARCH_NEIGHBOURS", "TouchSet", "plan_touch_set", "search_sides"]
 
+#: Neighbours whose pass sides :func:`search_sides` enumerates (``2**n`` iterations).
+SIDE_SEARCH_NEIGHBOURS: int = 3
+
+#: The side search stops when the plan is within this fraction of the energy scale
+#: ``(D + |v0 - c'(t0)| T)^2 / T^3`` (plus the bound itself) above a lower bound.
+SIDE_GAP_RTOL: float = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -537,7 +543,8 @@ def _prune(s: _Solved) -> list:
 
 def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
                    use_safety: bool = True, normals: dict[int, np.ndarray] | None = None,
-                   task_from: float | None = None, use_task: bool = True) -> TouchSet:
+                   task_from: float | None = None, use_task: bool = True,
+                   sides: bool = True) -> TouchSet:
     """Run the exchange iteration (see the module notes).
 
     Parameters
@@ -549,14 +556,103 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
         Impose the neighbours' safety constraints (linearised); ``False`` plans for the
         task constraint and the limits only.
     normals : dict, optional
-        Preferred half-space normal per neighbour (to choose the side a neighbour is passed
-        on); by default the normal points from the neighbour to the current iterate.
+        Prescribed pass side per neighbour, as a unit vector from the neighbour towards the
+        boid (the first half-space of that neighbour is normal to it); by default the
+        normal points from the neighbour to the current iterate.
     task_from : float, optional
         Impose the task constraint only from this time on (slack plans).
     use_task : bool
         ``False`` leaves the task constraint out altogether (a plan that only keeps safety
         and the limits).
+    sides : bool
+        Without ``normals``: also try every assignment of pass sides to the first
+        :data:`SIDE_SEARCH_NEIGHBOURS` neighbours the iteration touched and keep the
+        cheapest feasible plan (:func:`search_sides`).
     """
+    touched: dict = {}
+    ts = _exchange(problem, initial, use_safety, normals, task_from, use_task, touched)
+    if not (use_safety and sides and normals is None and touched) or ts.certified:
+        return ts
+    return search_sides(problem, ts, touched, initial, task_from=task_from,
+                        use_task=use_task)[0]
+
+
+def _pass_sides(problem: Problem, pieces: pc.Pieces, t: float, j: int):
+    """The two ways of passing neighbour ``j``, as unit normals from it towards the boid.
+
+    The first is the bearing of the plan from the neighbour at ``t`` (the time of its
+    violation); the second is its mirror image across the bearing at ``t0``, where the boid
+    starts (safe): the boid leaves that bearing turning the other way round the disc. For a
+    pass through the disc's middle (no bearing, :func:`_normal`) the two are the sides of the
+    relative motion; for a neighbour closing in while sliding round the boid's side of the
+    disc, the second keeps the boid on the side it starts on.
+    """
+    n = _normal(problem, pieces, t, j)
+    d0 = problem.p0 - pc.evaluate(problem.neighbours[j], problem.t0)
+    n0 = d0 / float(np.linalg.norm(d0))
+    m = 2.0 * float(n @ n0) * n0 - n
+    return (n, m / float(np.linalg.norm(m)))
+
+
+def _lower_bound(problem: Problem, ts: TouchSet) -> float:
+    """A lower bound on the optimum: the finite problem over the task points of ``ts`` alone
+    (a relaxation of Problem 1: safety, the speed and the control limit dropped, the task
+    constraint kept at finitely many points). ``0`` when there are none or it fails."""
+    task = [p for p in ts.points if p.kind in ("task", "terminal")]
+    if not task:
+        return 0.0
+    s = _solve(problem, task, None)
+    return 0.0 if s.sol is None or s.sol.infeasible else float(s.energy)
+
+
+def _better(ts: TouchSet, best: TouchSet) -> bool:
+    return ts.feasible and (not best.feasible or ts.energy < best.energy)
+
+
+def search_sides(problem: Problem, first: TouchSet, touched: dict, initial=(), *,
+                 task_from: float | None = None, use_task: bool = True
+                 ) -> tuple[TouchSet, dict[int, np.ndarray]]:
+    """The cheapest feasible plan found over pass-side assignments, and its sides.
+
+    The exchange iteration picks the side of a neighbour from the iterate at the time the
+    neighbour is first violated, which is a guess: with several neighbours close at once the
+    guess can be wrong for some and the plan far above the optimum (or infeasible). Here the
+    neighbours are taken in the order the iteration touched them (at most
+    :data:`SIDE_SEARCH_NEIGHBOURS`); each is tried on its other side (:func:`_pass_sides`)
+    with the sides chosen so far kept, and the side of the cheaper exactly-feasible plan is
+    kept (one exchange iteration per neighbour). The search stops once the best plan is
+    within :data:`SIDE_GAP_RTOL` of a lower bound (:func:`_lower_bound`), and does not start
+    when ``first`` already is. No plan with a safety point is certified.
+    """
+    lb = _lower_bound(problem, first) if use_task and task_from is None else 0.0
+    tol = SIDE_GAP_RTOL * (lb + _energy_scale(problem))
+
+    def close_enough(ts: TouchSet) -> bool:
+        return ts.feasible and ts.energy <= lb + tol
+
+    best, sides, chosen = first, dict(touched), {}
+    for _ in range(SIDE_SEARCH_NEIGHBOURS):
+        if close_enough(best):
+            break
+        free = [j for j in sides if j not in chosen]
+        if not free:
+            break
+        j = free[0]
+        normals = {**chosen, j: sides[j][1]}
+        seen: dict = {}
+        ts = _exchange(problem, initial, True, normals, task_from, use_task, seen)
+        if _better(ts, best):
+            best, chosen = ts, normals
+            sides = {**seen, **{k: sides[k] for k in chosen if k in sides}}
+        else:
+            chosen = {**chosen, j: sides[j][0]}
+    return best, chosen
+
+
+def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, use_task,
+              touched: dict) -> TouchSet:
+    """The exchange iteration (see the module notes); ``touched`` collects, for every
+    neighbour given a safety point, its two pass sides (:func:`_pass_sides`)."""
     points = list(initial)
     lo_t = problem.t0 + MIN_TOUCH_DELAY
     lo_task = lo_t if task_from is None else max(lo_t, task_from)
@@ -622,12 +718,19 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
                 # half-spaces contradict each other), as does a preferred side; within the
                 # side the half-space is tangent where the plan is at ``t``.
                 side = (normals or {}).get(j)
-                if side is None:
-                    same = [p for p in points if p.kind == "safety" and p.neighbour == j]
-                    if same:
+                same = [p for p in points if p.kind == "safety" and p.neighbour == j]
+                if j not in touched:
+                    touched[j] = _pass_sides(problem, pieces, t, j)
+                if side is not None and not same:
+                    # The first half-space of a prescribed side faces that side whole: the
+                    # tangent where the iterate happens to be may lie far round the disc
+                    # (even across it), which asks for a different pass.
+                    normal = np.asarray(side, dtype=float)
+                else:
+                    if side is None and same:
                         side = min(same, key=lambda p: abs(p.time - t)).normal
-                normal = (_normal(problem, pieces, t, j) if side is None else
-                          _side_normal(problem, pieces, t, j, side))
+                    normal = (_normal(problem, pieces, t, j) if side is None else
+                              _side_normal(problem, pieces, t, j, side))
             left = kind == "control" and _left_side(pieces, t)
             new = Point(kind, t, j, normal, left)
             if any(_point_key(p) == _point_key(new) for p in points):
