@@ -34,7 +34,7 @@ import numpy as np
 from . import candidates as cd
 from .feasibility import Check, Problem, check, slack_integral
 from .plan_tolerances import MIN_TOUCH_DELAY, SLACK_RECOVERY_FRACTIONS
-from .touchset import Point, plan_touch_set
+from .touchset import Point, plan_touch_set, plan_with_sides
 
 __all__ = ["plan_slack", "integral", "recovery"]
 
@@ -54,60 +54,118 @@ def integral(problem: Problem, pieces) -> float:
     return slack_integral(problem, pieces)
 
 
-def recovery(problem: Problem, t_r: float) -> tuple[cd.Candidate, Check, float] | None:
+def recovery(problem: Problem, t_r: float, *, normals: dict | None = None,
+             search: bool = True) -> tuple[cd.Candidate, Check, float] | None:
     """The touch-set plan with ``g <= 0`` required from ``t_r`` on; ``None`` if infeasible.
+
+    Parameters
+    ----------
+    problem : Problem
+    t_r : float
+        Recovery time (absolute).
+    normals : dict, optional
+        Pass sides of the neighbours (:func:`planner.touchset.plan_with_sides`).
+    search : bool
+        Search the pass sides when none are given.
 
     Returns
     -------
     (candidate, check, slack_cost)
     """
+    return _recovery(problem, t_r, normals, search)[0]
+
+
+def _recovery(problem: Problem, t_r: float, normals, search: bool):
+    """:func:`recovery` and the pass sides its plan was built with."""
     initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
-    ts = plan_touch_set(problem, initial, task_from=t_r)
+    ts, sides = plan_with_sides(problem, initial, task_from=t_r, normals=normals or None,
+                                search=search)
     if not ts.feasible:
-        return None
+        return None, sides, ts
     name = f"recovery@{t_r - problem.t0:.3g}s"
     cand = cd.Candidate(name, ts.arcs, ts.pieces, ts.energy, False)
     cost = 0.5 * problem.params.alpha * integral(problem, ts.pieces)
-    return cand, ts.check, cost
+    return (cand, ts.check, cost), sides, ts
+
+
+def _total(r) -> float:
+    return np.inf if r is None else r[0].energy + r[2]
 
 
 def plan_slack(problem: Problem) -> tuple[cd.Candidate, Check, float] | None:
     """Cheapest recovery plan (energy + slack cost), or ``None`` if none keeps safety.
+
+    The recovery time is scanned over :data:`~planner.plan_tolerances.
+    SLACK_RECOVERY_FRACTIONS` of the horizon with the exchange iteration's own pass sides,
+    then refined by two golden-section steps on the bracket round the best fraction (three
+    more plans: the second step reuses a point of the first). Only when every recovery time
+    fails are the pass sides searched (:func:`planner.touchset.search_sides`), at the latest
+    recovery time, where the task constraint asks least; the sides found are kept for the
+    rest of the search.
 
     Returns
     -------
     (candidate, exact check, slack_cost)
     """
     T = problem.horizon
+    t0 = problem.t0
     results: dict[float, tuple] = {}
+    sides: dict = {}
 
-    def cost_at(frac: float):
+    def cost_at(frac: float, search: bool = False) -> float:
+        nonlocal sides
         frac = float(np.clip(frac, MIN_TOUCH_DELAY / T, 1.0))
-        if frac not in results:
-            r = recovery(problem, problem.t0 + frac * T)
-            results[frac] = r
-        r = results[frac]
-        return np.inf if r is None else r[0].energy + r[2]
+        if frac not in results or search:
+            r, used, _ = _recovery(problem, t0 + frac * T, sides, search)
+            if search and r is not None:
+                sides = used
+            if frac not in results or _total(r) < _total(results[frac]):
+                results[frac] = r
+        return _total(results[frac])
 
-    costs = [cost_at(f) for f in SLACK_RECOVERY_FRACTIONS]
-    if not np.isfinite(min(costs)):
-        return _unrecovered(problem)
-    k = int(np.argmin(costs))
     fr = list(SLACK_RECOVERY_FRACTIONS)
+    costs = [cost_at(f) for f in fr]
+    fallback = None
+    if not np.isfinite(min(costs)):
+        # The iteration's first guesses of the pass sides failed at every recovery time.
+        costs[-1] = cost_at(fr[-1], search=True)
+        fallback = _unrecovered(problem)  # keeping only safety may still be cheaper
+        if not np.isfinite(costs[-1]):
+            return fallback
+        if sides:  # the earlier recovery times again, on the sides found
+            for i in range(len(fr) - 1):
+                results.pop(_clip(fr[i], T), None)
+                costs[i] = cost_at(fr[i])
+    k = int(np.argmin(costs))
     lo = fr[k - 1] if k > 0 else 0.5 * fr[0]
     hi = fr[k + 1] if k + 1 < len(fr) else fr[k]
-    # A few golden-section steps on the bracket [lo, hi] around the best fraction.
+    # Golden-section steps on [lo, hi]: the interior point kept by one step is an interior
+    # point of the next, so each step after the first costs one plan.
     g = 0.5 * (np.sqrt(5.0) - 1.0)
     a, b = lo, hi
-    for _ in range(2):
-        x1, x2 = b - g * (b - a), a + g * (b - a)
-        if cost_at(x1) <= cost_at(x2):
-            b = x2
+    x1, x2 = b - g * (b - a), a + g * (b - a)
+    f1, f2 = cost_at(x1), cost_at(x2)
+    for step in range(2):
+        if f1 <= f2:
+            b, x2, f2 = x2, x1, f1
+            if step == 1:
+                break
+            x1 = b - g * (b - a)
+            f1 = cost_at(x1)
         else:
-            a = x1
-    best = min((v for v in results.values() if v is not None),
-               key=lambda r: r[0].energy + r[2])
+            a, x1, f1 = x1, x2, f2
+            if step == 1:
+                break
+            x2 = a + g * (b - a)
+            f2 = cost_at(x2)
+    best = min((v for v in results.values() if v is not None), key=_total)
+    if fallback is not None and _total(fallback) < _total(best):
+        best = fallback
     cand, chk, cost = best
     if np.isnan(chk.speed) or np.isnan(chk.control):
         chk = check(problem, cand.pieces, exact=True)
     return cand, chk, cost
+
+
+def _clip(frac: float, T: float) -> float:
+    return float(np.clip(frac, MIN_TOUCH_DELAY / T, 1.0))

@@ -61,7 +61,8 @@ from .plan_tolerances import (
     TOUCH_TIME_ATOL,
 )
 
-__all__ = ["Point", "SIDE_SEARCH_NEIGHBOURS", "TouchSet", "plan_touch_set", "search_sides"]
+__all__ = ["Point", "SIDE_SEARCH_NEIGHBOURS", "TouchSet", "plan_touch_set", "plan_with_sides",
+           "search_sides"]
 
 #: Neighbours whose pass sides :func:`search_sides` enumerates (``2**n`` iterations).
 SIDE_SEARCH_NEIGHBOURS: int = 3
@@ -569,12 +570,30 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
         :data:`SIDE_SEARCH_NEIGHBOURS` neighbours the iteration touched and keep the
         cheapest feasible plan (:func:`search_sides`).
     """
+    return plan_with_sides(problem, initial, use_safety=use_safety, normals=normals,
+                           task_from=task_from, use_task=use_task, search=sides)[0]
+
+
+def plan_with_sides(problem: Problem, initial: tuple[Point, ...] = (), *,
+                    use_safety: bool = True, normals: dict[int, np.ndarray] | None = None,
+                    task_from: float | None = None, use_task: bool = True,
+                    search: bool = True) -> tuple[TouchSet, dict[int, np.ndarray]]:
+    """:func:`plan_touch_set`, and the pass sides the plan was built with.
+
+    Returns
+    -------
+    (TouchSet, sides)
+        ``sides`` maps a neighbour to the side it was prescribed (``normals``) or given by
+        the side search; pass it as ``normals`` to plan a related problem (another
+        recovery time) on the same sides without searching again. Empty when the first
+        iteration's guesses were kept.
+    """
     touched: dict = {}
     ts = _exchange(problem, initial, use_safety, normals, task_from, use_task, touched)
-    if not (use_safety and sides and normals is None and touched) or ts.certified:
-        return ts
+    if not (use_safety and search and normals is None and touched) or ts.certified:
+        return ts, dict(normals or {})
     return search_sides(problem, ts, touched, initial, task_from=task_from,
-                        use_task=use_task)[0]
+                        use_task=use_task)
 
 
 def _pass_sides(problem: Problem, pieces: pc.Pieces, t: float, j: int):
