@@ -19,8 +19,8 @@ __all__ = ["PACKED_BOID", "packed_boid_example"]
 
 #: Default scenario (``FlockConfig.default()``), seed 19, t = 5.25 s: a boid at the front of
 #: the flock, two neighbours touching it from behind and beside, g(t0) = -0.23. The touch-set
-#: search takes the wrong side of two of them and returns an uncertified "optimal" plan of
-#: 33.7 J; the direct-transcription optimum is 0.215 J.
+#: search once took the wrong side of two of them and returned an uncertified "optimal" plan
+#: of 33.7 J; the direct-transcription optimum is 0.215 J.
 PACKED_BOID = {'centre': [(5.25,
              6.069917278125457,
              [[6.042004405225747, 0.8328082269868191],

@@ -8,7 +8,7 @@ from primitives import exact as pex
 from primitives.tolerances import FEASIBILITY_ATOL
 
 from ..cases import PlanningCase
-from ..claim import COUNTEREXAMPLE, HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
+from ..claim import HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
 from ..exact import CentreSegment, largest_g, safety_margin
 from ..planning import case_centre, oracle_for, plan_case
 from ..strategies import planning_cases
@@ -236,14 +236,16 @@ UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="DESIGN.
                     "optimum slides along the circle; measure how much.",
                     statement=UNCERTIFIED_STATEMENT, check=check_uncertified,
                     strategy=lambda prof: planning_cases(prof, kinds=("task", "safety")),
-                    verdict=COUNTEREXAMPLE,
+                    verdict=HOLDS,
                     pinned=(Pinned("packed boid from a flock run (default scenario, seed 19, "
-                                   "t = 5.25 s)", packed_boid_example),),
+                                   "t = 5.25 s)", packed_boid_example),
+                            Pinned("neighbour crossing the path, safety touch",
+                                   safety_touch_example)),
                     budget={"ci": 3, "thorough": 20, "ci-shrink": 4, "thorough-shrink": 8},
-                    note="Plans that are not certified can cost more than the independent "
-                         "optimum; the report gives the measured gap. Pinned: a boid packed "
-                         "against two neighbours, where the touch-set search takes the wrong "
-                         "side of them (33.7 J against 0.215 J). The earlier pin, a neighbour "
-                         "crossing the path (5.5 % above the optimum while moved safety points "
-                         "kept their first half-space), now matches the oracle and is a "
-                         "regression test (tests/test_planner_regressions.py).")
+                    note="Regression pins: a boid packed against touching neighbours, 33.7 J "
+                         "against the optimum's 0.215 J while the touch-set search took the "
+                         "first side it met of each neighbour (now both sides of the first "
+                         "three touched are tried); a neighbour crossing the path, 5.5 % above "
+                         "the optimum while moved safety points kept their first half-space. "
+                         "The claim is measured on generated cases; the flock's own slack "
+                         "plans are not covered by it.")
