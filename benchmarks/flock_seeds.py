@@ -97,8 +97,14 @@ def figures(out: str) -> list[str]:
     start = []
     for seed in range(5):
         run = simulate(FlockConfig(**FIXED, seed=seed))
-        ax.semilogy(run.times, run.metrics["velocity_dispersion"], lw=1.0, label=f"seed {seed}")
-        start.append(run.metrics["velocity_dispersion"][0])
+        d = np.asarray(run.metrics["velocity_dispersion"])
+        ax.semilogy(run.times, d, lw=1.0, label=f"seed {seed}")
+        start.append(d[0])
+        at = {x: float(d[0] / d[np.searchsorted(run.times, x)]) for x in (5.0, 20.0, 60.0)}
+        print(f"fixed topology seed {seed}: dispersion fell "
+              + ", ".join(f"{v:.3g}x by {x:g} s" for x, v in at.items())
+              + f"; final polarization {run.metrics['final_polarization']:.4f}, largest g "
+              f"{run.metrics['max_g']:.3g}, collisions {run.metrics['collisions']}")
     ax.axhline(float(np.mean(start)) / 100.0, color="r", lw=0.8, ls="--",
                label="initial / 100 (mean)")
     ax.set_xlabel("t (s)")
