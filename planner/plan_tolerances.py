@@ -26,6 +26,7 @@ __all__ = [
     "MIN_TOUCH_DELAY",
     "TANGENT_RTOL",
     "SLACK_RECOVERY_FRACTIONS",
+    "SLACK_RELAX_STEPS",
     "EXCURSION_DIP",
     "DIP_SAMPLES",
     "REFINE_ITER",
@@ -93,6 +94,10 @@ TANGENT_RTOL: float = 1e-9
 
 #: Recovery times tried by the slack planner, as fractions of the horizon.
 SLACK_RECOVERY_FRACTIONS: tuple[float, ...] = (0.15, 0.4, 1.0)
+
+#: Bisection steps on the widening ``D'^2 - D^2`` of the task circle when no recovery time
+#: is feasible (one touch-set plan each).
+SLACK_RELAX_STEPS: int = 5
 
 #: Relative depth (of ``D^2`` or ``4R^2``) by which a constraint must drop between a touch
 #: point and a violation for the two to count as separate excursions (each needs a point).

@@ -23,20 +23,36 @@ optimum is cheaper when ``alpha`` is small): that arc is non-polynomial, and the
 uses the recovery family until the primitives provide a closed form and an exact check for
 it.
 
-When no recovery time works (the limits forbid it, or a fixed terminal state lies outside
-the circle) the plan keeps only safety and the limits (structure ``"unrecovered"``).
+When no recovery time works (the limits forbid it, a fixed terminal state lies outside
+the circle, neighbours wedge the boid outside it before the horizon ends) two plans are
+compared with the recovery family's: the plan that keeps only safety and the limits
+(structure ``"unrecovered"``; typically a coast along which ``g`` keeps growing) and the
+touch-set plan for the circle widened to ``D'^2 = D^2 + delta`` over the whole horizon
+(structure ``"relaxed@D'=..."``), with the smallest workable ``delta`` found by bisection
+between ``max(g(t0), 0)`` and the largest ``g`` of the unrecovered plan (which meets the
+widened constraint, so the search has a feasible end). Every plan is priced with the true
+``D``: energy plus the exact slack integral. The widened plan stays within ``D'`` instead of
+drifting away, but is still not the soft optimum when that one keeps ``g <= 0`` until the
+boid is wedged and leaves the circle only then.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
 from . import candidates as cd
 from .feasibility import Check, Problem, check, slack_integral
-from .plan_tolerances import MIN_TOUCH_DELAY, SLACK_RECOVERY_FRACTIONS
+from .plan_tolerances import (
+    MIN_TOUCH_DELAY,
+    SLACK_RECOVERY_FRACTIONS,
+    SLACK_RELAX_STEPS,
+    TASK_ATOL,
+)
 from .touchset import Point, plan_touch_set, plan_with_sides
 
-__all__ = ["plan_slack", "integral", "recovery"]
+__all__ = ["plan_slack", "integral", "recovery", "relaxed"]
 
 
 def _unrecovered(problem: Problem):
@@ -88,6 +104,72 @@ def _recovery(problem: Problem, t_r: float, normals, search: bool):
     return (cand, ts.check, cost), sides, ts
 
 
+def relaxed(problem: Problem, delta: float, *, normals: dict | None = None,
+            search: bool = False) -> tuple[cd.Candidate, Check, float] | None:
+    """The touch-set plan for the task circle widened to ``D'^2 = D^2 + delta``.
+
+    The widened task constraint ``|p - c|^2 - D'^2 <= 0`` is imposed over the whole horizon
+    (from ``t0 + MIN_TOUCH_DELAY`` on, where a point may be placed), safety and the limits
+    as in Problem 1. The plan is solved on the widened problem; its check (safety, limits,
+    and the task value ``max g`` with the true ``D``) and its slack cost are exact on the
+    real one. ``None`` if the touch-set iteration finds no feasible plan.
+
+    Returns
+    -------
+    (candidate, exact check, slack_cost)
+    """
+    r = _relaxed(problem, delta, normals, search)
+    return None if r is None else (r[0], check(problem, r[0].pieces, exact=True), r[2])
+
+
+def _relaxed(problem: Problem, delta: float, normals, search: bool):
+    """:func:`relaxed` without the final exact check (``None`` in its place)."""
+    prm = problem.params
+    # Problem caches nothing derived from D (its grids hold the centre and the neighbours
+    # only), so swapping the parameters is the whole widened problem.
+    wide = replace(problem, params=replace(prm, D=float(np.sqrt(prm.D ** 2 + delta))))
+    initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
+    ts, _ = plan_with_sides(wide, initial, task_from=problem.t0 + MIN_TOUCH_DELAY,
+                            normals=normals or None, search=search)
+    if not ts.feasible:
+        return None
+    name = f"relaxed@D'={wide.params.D:.4g}"
+    cand = cd.Candidate(name, ts.arcs, ts.pieces, ts.energy, False)
+    return cand, None, 0.5 * prm.alpha * integral(problem, ts.pieces)
+
+
+def _relaxed_search(problem: Problem, unrecovered, sides: dict):
+    """The cheapest widened-circle plan (:func:`relaxed`) found by bisection on ``delta``
+    (its check is ``None``: the caller checks the plan it keeps on the real problem).
+
+    ``delta`` is searched in ``(lo, hi]``: ``hi`` is the largest ``g`` of the unrecovered
+    plan (which satisfies the widened constraint, so the widened problem is feasible there),
+    ``lo`` is ``max(g(t0), 0)`` (no plan can be inside a circle narrower than where it
+    starts). :data:`~planner.plan_tolerances.SLACK_RELAX_STEPS` midpoints are tried; a
+    feasible one lowers ``hi``, an infeasible one raises ``lo``. Every feasible plan is
+    priced with the true ``D`` (energy plus exact slack cost) and the cheapest is returned
+    (``None`` if none was feasible).
+    """
+    if unrecovered is None:
+        return None
+    hi = check(problem, unrecovered[0].pieces, exact=True, neighbours=False).task
+    x0 = problem.centre_at(problem.t0) - problem.p0
+    lo = max(float(x0 @ x0) - problem.params.D ** 2, 0.0)
+    best = None
+    for _ in range(SLACK_RELAX_STEPS):
+        if hi - lo <= TASK_ATOL:
+            break
+        mid = 0.5 * (lo + hi)
+        r = _relaxed(problem, mid, sides, False)
+        if r is None:
+            lo = mid
+            continue
+        hi = mid
+        if _total(r) < _total(best):
+            best = r
+    return best
+
+
 def _total(r) -> float:
     return np.inf if r is None else r[0].energy + r[2]
 
@@ -102,6 +184,11 @@ def plan_slack(problem: Problem) -> tuple[cd.Candidate, Check, float] | None:
     fails are the pass sides searched (:func:`planner.touchset.search_sides`), at the latest
     recovery time, where the task constraint asks least; the sides found are kept for the
     rest of the search.
+
+    When every recovery time fails on the searched sides too, the cheapest of the
+    unrecovered plan and the widened-circle plans (:func:`relaxed`, at most
+    :data:`~planner.plan_tolerances.SLACK_RELAX_STEPS` of them, on the sides found) is
+    returned.
 
     Returns
     -------
@@ -131,6 +218,11 @@ def plan_slack(problem: Problem) -> tuple[cd.Candidate, Check, float] | None:
         costs[-1] = cost_at(fr[-1], search=True)
         fallback = _unrecovered(problem)  # keeping only safety may still be cheaper
         if not np.isfinite(costs[-1]):
+            # No recovery time: between recovering and ignoring g, a widened circle.
+            wide = _relaxed_search(problem, fallback, sides)
+            if wide is not None and _total(wide) < _total(fallback):
+                cand, _, cost = wide
+                return cand, check(problem, cand.pieces, exact=True), cost
             return fallback
         if sides:  # the earlier recovery times again, on the sides found
             for i in range(len(fr) - 1):

@@ -390,3 +390,77 @@ def test_crowded_boid_passes_neighbours_on_the_cheap_side():
     # before the side search: 33.7 J against 0.2146 J
     assert out.energy <= 1.02 * orc.energy
     assert out.energy >= 0.98 * orc.energy
+
+
+# FlockConfig(n=8, k=4, R=0.25, D=1.5, topology="fixed", seed=1): boid 5 at t = 6 s, just
+# inside its circle (g = -0.004) with neighbours 0 and 3 closing in from both sides; they
+# wedge it outside the circle by the end of the horizon, so no recovery time is feasible.
+# The slack planner fell back to the plan that keeps only safety (a coast, g growing to
+# 0.051 m^2, slack cost 0.201) while the soft optimum stays inside until about 1.85 s:
+# 0.0061. The coasts repeated to the end of the run and the fixed-topology flock of seed 1
+# aligned by only 4x.
+WEDGED_PARAMS = Params(R=0.25, D=1.5, k=4, alpha=10.0, horizon=2.0)
+WEDGED_PLAN = {'t0': 6.0,
+               'horizon': 2.0,
+               'p0': [5.204879010372763, 4.020253510119398],
+               'v0': [0.6952550213421018, 0.5045807270855232],
+               'centre': [(6.0,
+                           7.625,
+                           [[4.565330434488822, 2.6650281535801925],
+                            [0.6819612750046065, 0.5059381008283806],
+                            [0.003182205312224613, -0.003017172960092058],
+                            [-0.0006296570829283941, 0.0005294118920986827]]),
+                          (7.625,
+                           8.0,
+                           [[5.679218648892663, 3.481482059779625],
+                            [0.687315377565513, 0.5003262235408007],
+                            [0.00011262703294869208, -0.00043628998611097973],
+                            [-0.00010011291817661522, 0.0003878133209875377]])],
+               'neighbours': [[(6.0,
+                                8.0,
+                                [[4.825320905939192, 3.522521171373512],
+                                 [0.7762020752097847, 0.6183546676638422],
+                                 [-0.04355333169871662, -0.035258045849064085],
+                                 [0.00725888861645277, 0.005876340974844014]])],
+                              [(6.0,
+                                8.0,
+                                [[4.878846509507759, 1.4758899313307139],
+                                 [0.69334287618507, 0.5558993039845316]])],
+                              [(6.0,
+                                8.0,
+                                [[5.347070665145185, 1.6515241140169628],
+                                 [0.6866706310710794, 0.5746776555792847]])],
+                              [(6.0,
+                                8.0,
+                                [[5.393166132624454, 3.434822063660581],
+                                 [0.676946718383639, 0.5553764118303921],
+                                 [0.002402710036238765, -0.009307519703700905],
+                                 [-0.00040045167270646087, 0.0015512532839501508]])],
+                              [(6.0,
+                                7.625,
+                                [[2.6422384306778883, 4.097876505312514],
+                                 [0.6708848743786375, 0.3377990319193144],
+                                 [0.010326111212659687, -0.002761172136667327],
+                                 [-0.0021181766590071156, 0.00056639428444458]]),
+                               (7.625,
+                                8.0,
+                                [[3.750604609823794, 4.641939118732475],
+                                 [0.6876648050992096, 0.33331212719723],
+                                 [0.0, 0.0],
+                                 [0.0, 0.0]])]]}
+
+
+def test_wedged_boid_slack_plan_widens_the_circle_instead_of_coasting():
+    p0, v0, t0, H, centre, nbs = _call(WEDGED_PLAN)
+    out = plan(p0, v0, t0=t0, centre=centre, params=WEDGED_PARAMS, neighbours=nbs, horizon=H)
+    assert out.status == "slack", out.message
+    mc = out.max_constraint
+    assert mc.safety >= -FEASIBILITY_ATOL
+    orc = _oracle(WEDGED_PLAN, WEDGED_PARAMS, alpha=WEDGED_PARAMS.alpha)
+    assert orc.success
+    total = out.energy + out.slack_cost
+    # before: the coast at 0.201 (33x the oracle's 0.0061); the widened circle: 0.073. The
+    # rest of the gap is the optimum's shape (inside until it is wedged), which a circle
+    # widened over the whole horizon cannot follow.
+    assert total <= 0.5 * 0.201
+    assert total <= 15.0 * orc.cost
