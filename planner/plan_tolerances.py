@@ -11,6 +11,8 @@ from __future__ import annotations
 from primitives.tolerances import FEASIBILITY_ATOL
 
 __all__ = [
+    "SIDE_SEARCH_NEIGHBOURS",
+    "SIDE_GAP_RTOL",
     "TASK_ATOL",
     "SAFETY_ATOL",
     "LIMIT_RTOL",
@@ -142,3 +144,11 @@ COINCIDENT_ATOL: float = 1e-12
 #: When a touch set against several neighbours fails, each of the first this many binding
 #: neighbours is also tried passed on its other side.
 MAX_SIDE_FLIPS: int = 3
+
+#: Neighbours whose pass sides :func:`planner.touchset.search_sides` tries on their other
+#: side, one at a time, when a touch-set plan is not certified.
+SIDE_SEARCH_NEIGHBOURS: int = 3
+
+#: The side search stops when the plan is within this fraction of the energy scale
+#: ``(D + |v0 - c'(t0)| T)^2 / T^3`` (plus the bound itself) above a lower bound.
+SIDE_GAP_RTOL: float = 1e-3

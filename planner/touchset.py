@@ -53,6 +53,8 @@ from .plan_tolerances import (
     RELINEARISE_ROUNDS,
     SAFETY_ATOL,
     SHRINK_MAX,
+    SIDE_GAP_RTOL,
+    SIDE_SEARCH_NEIGHBOURS,
     TANGENT_RESIDUAL_RTOL,
     TASK_ATOL,
     TOUCH_MARGIN,
@@ -61,16 +63,7 @@ from .plan_tolerances import (
     TOUCH_TIME_ATOL,
 )
 
-__all__ = ["Point", "SIDE_SEARCH_NEIGHBOURS", "TouchSet", "plan_touch_set", "plan_with_sides",
-           "search_sides"]
-
-#: Neighbours whose pass sides :func:`search_sides` enumerates (``2**n`` iterations).
-SIDE_SEARCH_NEIGHBOURS: int = 3
-
-#: The side search stops when the plan is within this fraction of the energy scale
-#: ``(D + |v0 - c'(t0)| T)^2 / T^3`` (plus the bound itself) above a lower bound.
-SIDE_GAP_RTOL: float = 1e-3
-
+__all__ = ["Point", "TouchSet", "plan_touch_set", "plan_with_sides", "search_sides"]
 
 @dataclass(frozen=True, slots=True)
 class Point:
@@ -566,9 +559,9 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
         ``False`` leaves the task constraint out altogether (a plan that only keeps safety
         and the limits).
     sides : bool
-        Without ``normals``: also try every assignment of pass sides to the first
-        :data:`SIDE_SEARCH_NEIGHBOURS` neighbours the iteration touched and keep the
-        cheapest feasible plan (:func:`search_sides`).
+        Without ``normals``: also try the other pass side of each of the first
+        :data:`~planner.plan_tolerances.SIDE_SEARCH_NEIGHBOURS` neighbours the iteration
+        touched, one at a time, and keep the cheapest feasible plan (:func:`search_sides`).
     """
     return plan_with_sides(problem, initial, use_safety=use_safety, normals=normals,
                            task_from=task_from, use_task=use_task, search=sides)[0]
@@ -637,10 +630,11 @@ def search_sides(problem: Problem, first: TouchSet, touched: dict, initial=(), *
     neighbour is first violated, which is a guess: with several neighbours close at once the
     guess can be wrong for some and the plan far above the optimum (or infeasible). Here the
     neighbours are taken in the order the iteration touched them (at most
-    :data:`SIDE_SEARCH_NEIGHBOURS`); each is tried on its other side (:func:`_pass_sides`)
-    with the sides chosen so far kept, and the side of the cheaper exactly-feasible plan is
-    kept (one exchange iteration per neighbour). The search stops once the best plan is
-    within :data:`SIDE_GAP_RTOL` of a lower bound (:func:`_lower_bound`), and does not start
+    :data:`~planner.plan_tolerances.SIDE_SEARCH_NEIGHBOURS`); each is tried on its other
+    side (:func:`_pass_sides`) with the sides chosen so far kept, and the side of the
+    cheaper exactly-feasible plan is kept (one exchange iteration per neighbour). The search
+    stops once the best plan is within :data:`~planner.plan_tolerances.SIDE_GAP_RTOL` of a
+    lower bound (:func:`_lower_bound`), and does not start
     when ``first`` already is. No plan with a safety point is certified.
     """
     lb = _lower_bound(problem, first) if use_task and task_from is None else 0.0
