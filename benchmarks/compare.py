@@ -865,68 +865,39 @@ def write_figures(results: dict, folder: pathlib.Path) -> list[pathlib.Path]:
     fig.savefig(path, dpi=90)
     paths.append(path)
 
-    # min distance over time
-    fig, axes = grid("Exact smallest distance / 2R in each sample interval (worst seed)")
-    for ax, s in zip(axes, scen, strict=False):
-        for cell in _cells_of(results, s):
-            ok = _ok(cell)
-            if not ok:
-                continue
-            t = np.asarray(ok[0]["series"]["times"])
-            w = np.min([x["series"]["window_min_ratio"] for x in ok], axis=0)
-            ax.plot(t[1:], w, color=_COLOURS.get(cell["method"], "k"), lw=1.0,
-                    label=METHOD_TITLES.get(cell["method"], cell["method"]))
-        ax.axhline(1.0, color="k", lw=0.8, ls=":")
-        ax.set_ylim(bottom=0.0)
-        ax.set_title(SCENARIOS[s].title if s in SCENARIOS else s)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("min distance / 2R")
-        ax.legend(fontsize=8)
-    path = folder / "benchmarks_min_distance.png"
-    fig.savefig(path, dpi=90)
-    paths.append(path)
+    def series(title, key, reduce, level, ylabel, name, *, skip_first=False, ylim=None,
+               symlog=False):
+        """One panel per scenario: ``reduce`` over the seeds of series ``key`` against time."""
+        fig, axes = grid(title)
+        for ax, s in zip(axes, scen, strict=False):
+            for cell in _cells_of(results, s):
+                ok = [x for x in _ok(cell) if key in x["series"]]
+                if not ok:
+                    continue
+                t = np.asarray(ok[0]["series"]["times"])
+                y = reduce([x["series"][key] for x in ok], axis=0)
+                ax.plot(t[1:] if skip_first else t, y, color=_COLOURS.get(cell["method"], "k"),
+                        lw=1.0, label=METHOD_TITLES.get(cell["method"], cell["method"]))
+            ax.axhline(level, color="k", lw=0.8, ls=":")
+            if symlog:
+                ax.set_yscale("symlog", linthresh=0.1)
+            else:
+                ax.set_ylim(*ylim)
+            ax.set_title(SCENARIOS[s].title if s in SCENARIOS else s)
+            ax.set_xlabel("time [s]")
+            ax.set_ylabel(ylabel)
+            ax.legend(fontsize=8)
+        path = folder / name
+        fig.savefig(path, dpi=90)
+        paths.append(path)
 
-    # polarization over time
-    fig, axes = grid("Polarization over time (mean over seeds)")
-    for ax, s in zip(axes, scen, strict=False):
-        for cell in _cells_of(results, s):
-            ok = _ok(cell)
-            if not ok:
-                continue
-            t = np.asarray(ok[0]["series"]["times"])
-            p = np.mean([x["series"]["polarization"] for x in ok], axis=0)
-            ax.plot(t, p, color=_COLOURS.get(cell["method"], "k"), lw=1.0,
-                    label=METHOD_TITLES.get(cell["method"], cell["method"]))
-        ax.axhline(POLARIZED, color="k", lw=0.8, ls=":")
-        ax.set_ylim(0.0, 1.02)
-        ax.set_title(SCENARIOS[s].title if s in SCENARIOS else s)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("polarization")
-        ax.legend(fontsize=8)
-    path = folder / "benchmarks_polarization.png"
-    fig.savefig(path, dpi=90)
-    paths.append(path)
-
-    # largest task-constraint value over time
-    fig, axes = grid("Largest task-constraint value max_i g_i(t) (worst seed)")
-    for ax, s in zip(axes, scen, strict=False):
-        for cell in _cells_of(results, s):
-            ok = [x for x in _ok(cell) if "largest_g" in x["series"]]
-            if not ok:
-                continue
-            t = np.asarray(ok[0]["series"]["times"])
-            g = np.max([x["series"]["largest_g"] for x in ok], axis=0)
-            ax.plot(t, g, color=_COLOURS.get(cell["method"], "k"), lw=1.0,
-                    label=METHOD_TITLES.get(cell["method"], cell["method"]))
-        ax.axhline(0.0, color="k", lw=0.8, ls=":")
-        ax.set_yscale("symlog", linthresh=0.1)
-        ax.set_title(SCENARIOS[s].title if s in SCENARIOS else s)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("max g [m²] (symlog)")
-        ax.legend(fontsize=8)
-    path = folder / "benchmarks_task_constraint.png"
-    fig.savefig(path, dpi=90)
-    paths.append(path)
+    series("Exact smallest distance / 2R in each sample interval (worst seed)",
+           "window_min_ratio", np.min, 1.0, "min distance / 2R", "benchmarks_min_distance.png",
+           skip_first=True, ylim=(0.0, None))
+    series("Polarization over time (mean over seeds)", "polarization", np.mean, POLARIZED,
+           "polarization", "benchmarks_polarization.png", ylim=(0.0, 1.02))
+    series("Largest task-constraint value max_i g_i(t) (worst seed)", "largest_g", np.max,
+           0.0, "max g [m²] (symlog)", "benchmarks_task_constraint.png", symlog=True)
     return paths
 
 
