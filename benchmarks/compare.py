@@ -54,6 +54,7 @@ for _path in (str(ROOT), str(HERE)):
 
 from planner import FlockConfig, HybridPlanner, simulate  # noqa: E402
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds  # noqa: E402
+from planner.flock_config import GRID_JITTER, INITIAL_SPEED, grid_flock  # noqa: E402
 
 __all__ = [
     "R",
@@ -99,10 +100,8 @@ DT: float = 0.05
 #: Initial grid spacing (m), 4.5 R; jitter +-10% of it per coordinate, so every initial pair is
 #: at least 0.8 * SPACING = 3.6 R apart.
 SPACING: float = 4.5 * R
-#: Relative jitter of the initial grid.
-JITTER: float = 0.1
-#: Mean initial speed (m/s).
-INITIAL_SPEED: float = 1.0
+#: Relative jitter of the initial grid (the library's default flock's).
+JITTER: float = GRID_JITTER
 #: Polarization threshold of the "time to polarization" metric.
 POLARIZED: float = 0.95
 
@@ -239,16 +238,8 @@ def initial_state(n: int, seed: int, *, heading_spread: float,
         raise ValueError(f"heading_spread must be in [0, pi], got {heading_spread!r}")
     if not 0.0 <= speed_spread < INITIAL_SPEED:
         raise ValueError(f"speed_spread must be in [0, {INITIAL_SPEED}), got {speed_spread!r}")
-    rng = np.random.default_rng(seed)
-    cols = int(np.ceil(np.sqrt(n)))
-    idx = np.arange(n)
-    grid = np.stack([idx % cols, idx // cols], axis=1).astype(float) * SPACING
-    grid -= grid.mean(axis=0)
-    pos = grid + rng.uniform(-JITTER, JITTER, size=(n, 2)) * SPACING
-    heading = rng.uniform(0.0, 2.0 * np.pi) + rng.uniform(-heading_spread, heading_spread, n)
-    speed = INITIAL_SPEED + rng.uniform(-speed_spread, speed_spread, n)
-    vel = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
-    return pos, vel
+    return grid_flock(n, SPACING, np.random.default_rng(seed), heading_spread=heading_spread,
+                      speed_spread=speed_spread, jitter=JITTER)
 
 
 def scenario_config(scenario: Scenario | str, seed: int, *, quick: bool = True,

@@ -32,6 +32,7 @@ __all__ = [
     "SPEED_SPREAD",
     "FlockConfig",
     "initial_flock",
+    "grid_flock",
 ]
 
 POLICIES: tuple[str, ...] = ("event", "periodic")
@@ -251,14 +252,34 @@ def initial_flock(n: int, R: float, D: float, *, seed: int = 0, v_max: float | N
     rng = np.random.default_rng(integer_at_least("seed", seed, 0))
     grid_spacing = positive_scalar("grid_spacing", grid_spacing)
     spacing = max(2.0 * R / (1.0 - 2.0 * GRID_JITTER) * 1.0001, min(grid_spacing * R, D / 1.5))
+    scale = 1.0 if v_max is None else min(1.0, 0.5 * v_max / (INITIAL_SPEED + speed_spread))
+    return grid_flock(n, spacing, rng, heading_spread=heading_spread,
+                      speed_spread=speed_spread, speed_scale=scale)
+
+
+def grid_flock(n: int, spacing: float, rng: np.random.Generator, *, heading_spread: float,
+               speed_spread: float, speed_scale: float = 1.0,
+               jitter: float = GRID_JITTER) -> tuple[np.ndarray, np.ndarray]:
+    """Boids on a jittered square grid with headings and speeds spread about common ones.
+
+    The grid of ``spacing`` is filled row by row and centred at the origin; each boid moves
+    by a uniform ``+-jitter * spacing`` per coordinate. Headings are a uniform common
+    direction plus a uniform ``+-heading_spread``; speeds are uniform in
+    ``INITIAL_SPEED +- speed_spread``, times ``speed_scale``. The draws from ``rng`` come in
+    that order. Inputs are not validated here (callers do).
+
+    Returns
+    -------
+    positions, velocities : arrays, shape (n, 2)
+    """
     cols = int(np.ceil(np.sqrt(n)))
     idx = np.arange(n)
     grid = np.stack([idx % cols, idx // cols], axis=1).astype(float) * spacing
     grid -= grid.mean(axis=0)
-    pos = grid + rng.uniform(-GRID_JITTER, GRID_JITTER, size=(n, 2)) * spacing
+    pos = grid + rng.uniform(-jitter, jitter, size=(n, 2)) * spacing
     heading = rng.uniform(0.0, 2.0 * np.pi) + rng.uniform(-heading_spread, heading_spread, n)
     speed = INITIAL_SPEED + rng.uniform(-speed_spread, speed_spread, n)
-    if v_max is not None:
-        speed = speed * min(1.0, 0.5 * v_max / (INITIAL_SPEED + speed_spread))
+    if speed_scale != 1.0:
+        speed = speed * speed_scale
     vel = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
     return pos, vel
