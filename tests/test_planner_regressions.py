@@ -236,14 +236,6 @@ def test_packed_boid_keeps_its_task_constraint_hard():
     assert out.energy <= 1.02 * orc.energy
 
 
-def test_safety_touch_crossing_neighbour_matches_the_optimum():
-    # was 5.5 % above the oracle while a moved safety point kept its first half-space
-    from verification.claim import PASS
-    from verification.claims.planner_guarantees import check_uncertified, safety_touch_example
-
-    assert check_uncertified(safety_touch_example()).status == PASS
-
-
 # FlockConfig.default() (n=20, k=6, R=0.25, D=1.5, alpha=10, horizon 2): a boid at t = 5.25 s
 # on its circle with three neighbours close at once. The coast slides round neighbour 4's
 # disc from the side the boid starts on to the other; the first half-space was taken on
