@@ -27,8 +27,8 @@ import numpy as np
 
 from primitives.tolerances import ROOT_IMAG_RTOL
 
-__all__ = ["bernstein", "upper_bounds", "poly_values", "max_over", "min_over",
-           "real_roots_batch", "grouped_max"]
+__all__ = ["bernstein", "powers", "upper_bounds", "poly_values", "max_over", "min_over",
+           "real_roots_batch", "grouped_max", "grouped_max_lists"]
 
 
 #: Halvings tried on a row whose Bernstein bound is inconclusive before its roots are found.
@@ -49,39 +49,42 @@ def _split_matrix(n: int) -> np.ndarray:
     return S
 
 
-def _subdivided_bounds(b: np.ndarray, level: np.ndarray, slack: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def _subdivided_bounds(b: np.ndarray, level: list, slack: list) -> tuple[list, list]:
     """Which rows of Bernstein coefficients ``b (n, q)`` stay at or below ``level (n,)``
     everywhere, settled by up to :data:`SUBDIVISIONS` halvings; and a bound of each.
 
     A half is settled when its largest coefficient is at most ``level``, or when that
     coefficient is an end value (within ``slack``) that is at most ``level`` (the half's
     maximum is then that end value). Returns ``settled (n,)`` and, for settled rows, an
-    upper bound of the row (``-inf`` elsewhere)."""
+    upper bound of the row (``-inf`` elsewhere), as lists."""
     n, q = b.shape
     S = _split_matrix(q)
-    owner = np.arange(n)
-    bound = np.full(n, -np.inf)
-    open_ = np.zeros(n, dtype=bool)
+    owner = list(range(n))
+    bound = [-np.inf] * n
     cur = b
     for _ in range(SUBDIVISIONS):
         cur = (cur @ S).reshape(-1, q)
-        owner = np.repeat(owner, 2)
-        ub = cur.max(axis=1)
-        em = np.maximum(cur[:, 0], cur[:, -1])
-        lv = level[owner]
-        below = ub <= lv
-        at_end = ~below & (ub <= em + slack[owner]) & (em <= lv)
-        done = below | at_end
-        np.maximum.at(bound, owner[done], np.where(below, ub, em)[done])
-        if done.all():
-            owner = owner[:0]
+        owner = [o for o in owner for _ in (0, 1)]
+        ub = cur.max(axis=1).tolist()
+        em = np.maximum(cur[:, 0], cur[:, -1]).tolist()
+        keep = []
+        for i, o in enumerate(owner):
+            u, e, lv = ub[i], em[i], level[o]
+            if u <= lv:  # below the level everywhere
+                bound[o] = max(bound[o], u)
+            elif u <= e + slack[o] and e <= lv:  # the half's maximum is an end value
+                bound[o] = max(bound[o], e)
+            else:
+                keep.append(i)
+        if not keep:
+            owner = []
             break
-        cur, owner = cur[~done], owner[~done]
-    open_[owner] = True
-    settled = ~open_
-    bound[open_] = -np.inf
-    return settled, bound
+        if len(keep) < len(owner):
+            cur = cur[keep]
+            owner = [owner[i] for i in keep]
+    open_ = set(owner)
+    settled = [o not in open_ for o in range(n)]
+    return settled, [bd if ok else -np.inf for bd, ok in zip(bound, settled, strict=True)]
 
 
 @cache
@@ -95,11 +98,18 @@ def _bernstein_matrix(n: int) -> np.ndarray:
     return B.T.copy()  # right-multiply: (rows, n) @ B
 
 
-def bernstein(f: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Bernstein coefficients of the rows of ``f (n, q)`` (ascending) on ``[0, h_r]``."""
+def bernstein(f: np.ndarray, h: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Bernstein coefficients of the rows of ``f (n, q)`` (ascending) on ``[0, h_r]``.
+
+    ``scale`` is ``h[:, None] ** arange(q)`` (:func:`powers`) when the caller has it."""
     q = f.shape[1]
-    scaled = f * (h[:, None] ** _exponents(q))
+    scaled = f * (powers(h, q) if scale is None else scale)
     return scaled @ _bernstein_matrix(q)
+
+
+def powers(h: np.ndarray, q: int) -> np.ndarray:
+    """``h[:, None] ** arange(q)``, shape (n, q): the scaling :func:`bernstein` applies."""
+    return h[:, None] ** _exponents(q)
 
 
 @cache
@@ -238,84 +248,122 @@ def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.nda
     values, taus, rows : arrays, shape (g,)
         Per group: the maximum (or an upper bound ``<= floor``, or for a ``decide`` group a
         value above the floor), where (local time, ``NaN`` for a bound) and which row.
+
+    See Also
+    --------
+    grouped_max_lists : the same on Python sequences (what the planner's checks call).
     """
-    b = bernstein(f, h)
-    ub = b.max(axis=1)
-    e0, e1 = b[:, 0], b[:, -1]
-    endmax = np.maximum(e0, e1)
-    starts = bounds[:-1]
-    ng = starts.shape[0]
-    if ng == 1:
-        best = endmax.max(keepdims=True)
-        top = ub.max(keepdims=True)
-    else:
-        best = np.maximum.reduceat(endmax, starts)
-        top = np.maximum.reduceat(ub, starts)
-    if (top <= floors).all():  # every group below its floor: bounds are the answer
-        return _per_group(bounds, endmax, None, top, floors, e0, e1, h)
-    level = np.maximum(best, floors)
-    slack = 1e-13 * (1.0 + np.abs(b).max(axis=1))
-    need = (ub > endmax + slack) & (ub > (level[0] if ng == 1 else np.repeat(
-        level, np.diff(bounds))))
-    if decide is not None:
-        for k in np.flatnonzero(decide & (best > floors)).tolist():
+    v, t, r = grouped_max_lists(f, h, np.asarray(bounds).tolist(),
+                                np.asarray(floors, dtype=float).tolist(),
+                                None if decide is None else np.asarray(decide).tolist(),
+                                None if strides is None else list(strides))
+    return np.array(v, dtype=float), np.array(t, dtype=float), np.array(r, dtype=int)
+
+
+def grouped_max_lists(f: np.ndarray, h: np.ndarray, bounds: list, floors: list,
+                      decide: list | None = None, strides: list | None = None, *,
+                      scale: np.ndarray | None = None, hl: list | None = None
+                      ) -> tuple[list, list, list]:
+    """:func:`grouped_max` with the per-group data as lists and the results as lists.
+
+    The vector work (Bernstein coefficients, subdivision, roots) is done on arrays; the
+    bookkeeping per group and per row is done on Python floats, which for the few rows of
+    one candidate is several times cheaper than NumPy calls on tiny arrays.
+
+    Parameters
+    ----------
+    f, h : arrays, shapes (n, q) and (n,)
+    bounds : list of int, length g + 1
+    floors : list of float, length g
+    decide : list of bool, length g, optional
+    strides : list of int, length g, optional
+    scale : array, shape (n, q), optional
+        ``h[:, None] ** arange(q)`` when the caller has it (see :func:`bernstein`).
+    hl : list of float, length n, optional
+        ``h.tolist()`` when the caller has it.
+
+    Returns
+    -------
+    values, taus, rows : lists, length g
+    """
+    b = bernstein(f, h, scale)
+    e0a, e1a = b[:, 0], b[:, -1]
+    ub = b.max(axis=1).tolist()
+    em = np.maximum(e0a, e1a).tolist()
+    e0, e1 = e0a.tolist(), e1a.tolist()
+    if hl is None:
+        hl = h.tolist()
+    ng = len(bounds) - 1
+    best = [max(em[bounds[k]:bounds[k + 1]]) for k in range(ng)]
+    top = [max(ub[bounds[k]:bounds[k + 1]]) for k in range(ng)]
+    taus: dict[int, float] = {}  # times that are not the end holding the row's end value
+    if any(top[k] > floors[k] for k in range(ng)):
+        _refine(f, h, b, bounds, floors, decide, strides, ub, em, best, taus)
+    # Each group's largest value, where and which row (its Bernstein top instead when the
+    # group is below its floor and the top is larger: a bound).
+    out_v, out_t, out_r = [], [], []
+    for k in range(ng):
+        a = bounds[k]
+        seg = em[a:bounds[k + 1]]
+        v = max(seg)
+        r = a + seg.index(v)
+        if top[k] <= floors[k] and top[k] > v:  # below the floor: a bound suffices
+            out_v.append(top[k])
+            out_t.append(np.nan)
+        else:
+            out_v.append(v)
+            out_t.append(taus[r] if r in taus else (0.0 if e0[r] >= e1[r] else hl[r]))
+        out_r.append(r)
+    return out_v, out_t, out_r
+
+
+def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> None:
+    """The rows of :func:`grouped_max_lists` whose maximum may be interior and matter:
+    settle them by subdivision or find their roots, updating ``vals`` (per row, the end
+    value on entry) and ``taus`` (time of a row's value when it is not an end) in place."""
+    ng = len(bounds) - 1
+    level = [max(best[k], floors[k]) for k in range(ng)]
+    sl = (1e-13 * (1.0 + np.abs(b).max(axis=1))).tolist()
+    rows: list[int] = []
+    gid: list[int] = []
+    for k in range(ng):
+        a, z, lv = bounds[k], bounds[k + 1], level[k]
+        nk = [r for r in range(a, z) if ub[r] > vals[r] + sl[r] and ub[r] > lv]
+        if nk and decide is not None and decide[k] and best[k] > floors[k]:
             # Over the floor already: settled unless another owner's row may be larger.
-            a, z = int(bounds[k]), int(bounds[k + 1])
-            nk = np.flatnonzero(need[a:z])
-            if nk.size and strides is not None:
-                own = int(endmax[a:z].argmax()) // strides[k]
-                if (nk // strides[k] != own).any():
-                    continue
-            need[a:z] = False
-    vals = endmax
-    taus = np.where(e0 >= e1, 0.0, h)
-    rows = np.flatnonzero(need)
-    if rows.size:
-        # Halving settles most rows that only touch their level at an end, or stay below
-        # it, without roots.
-        gid = np.repeat(np.arange(ng), np.diff(bounds))[rows]
-        settled, bnd = _subdivided_bounds(b[rows], level[gid], slack[rows])
-        if settled.any():
+            if strides is None:
+                continue
+            s = strides[k]
+            seg = vals[a:z]
+            own = seg.index(max(seg)) // s
+            if all((r - a) // s == own for r in nk):
+                continue
+        rows += nk
+        gid += [k] * len(nk)
+    if not rows:
+        return
+    # Halving settles most rows that only touch their level at an end, or stay below it,
+    # without roots.
+    settled, bnd = _subdivided_bounds(b[rows], [level[k] for k in gid],
+                                      [sl[r] for r in rows])
+    open_rows = []
+    for r, k, done, bd in zip(rows, gid, settled, bnd, strict=True):
+        if not done:
+            open_rows.append(r)
+        elif bd > vals[r] and floors[k] > best[k]:
             # A row settled against the floor (above its group's best end value) reports
             # its bound, not a point value: the group's result is then a bound too.
-            vals = endmax.copy()
-            up = settled & (bnd > vals[rows]) & (floors[gid] > best[gid])
-            vals[rows[up]] = bnd[up]
-            taus[rows[up]] = np.nan
-            rows = rows[~settled]
-    if rows.size:
-        if vals is endmax:
-            vals = endmax.copy()
-        fr = f[rows]
-        roots = real_roots_batch(fr[:, 1:] * np.arange(1, f.shape[1]), h[rows])
-        nan = np.isnan(roots)
-        rv = np.where(nan, -np.inf, poly_values(fr, np.where(nan, 0.0, roots)))
-        j = np.argmax(rv, axis=1)
-        ar = np.arange(rows.shape[0])
-        v = rv[ar, j]
-        better = v > vals[rows]
-        vals[rows[better]] = v[better]
-        taus[rows[better]] = roots[ar, j][better]
-    return _per_group(bounds, vals, taus, top, floors)
-
-
-def _per_group(bounds, vals, taus, top, floors, e0=None, e1=None, h=None):
-    """Each group's largest value, where and which row (its Bernstein ``top`` instead when
-    the group is below its floor and the top is larger: a bound). Without ``taus`` the
-    values are end values and the time is the end that holds it (``e0``, ``e1``, ``h``)."""
-    ng = bounds.shape[0] - 1
-    out_v = np.empty(ng)
-    out_t = np.empty(ng)
-    out_r = np.empty(ng, dtype=int)
-    bl = bounds.tolist()
-    tl, fl = top.tolist(), floors.tolist()
-    for k in range(ng):
-        a, z = bl[k], bl[k + 1]
-        r = a + int(vals[a:z].argmax())
-        v = float(vals[r])
-        if tl[k] <= fl[k] and tl[k] > v:  # below the floor: a bound suffices
-            out_v[k], out_t[k], out_r[k] = tl[k], np.nan, r
-        else:
-            tau = taus[r] if taus is not None else (0.0 if e0[r] >= e1[r] else h[r])
-            out_v[k], out_t[k], out_r[k] = v, tau, r
-    return out_v, out_t, out_r
+            vals[r] = bd
+            taus[r] = np.nan
+    if not open_rows:
+        return
+    fr = f[open_rows]
+    roots = real_roots_batch(fr[:, 1:] * np.arange(1, f.shape[1]), h[open_rows])
+    nan = np.isnan(roots)
+    rv = np.where(nan, -np.inf, poly_values(fr, np.where(nan, 0.0, roots)))
+    j = np.argmax(rv, axis=1)
+    ar = np.arange(len(open_rows))
+    for r, v, t in zip(open_rows, rv[ar, j].tolist(), roots[ar, j].tolist(), strict=True):
+        if v > vals[r]:
+            vals[r] = v
+            taus[r] = t

@@ -12,7 +12,8 @@ bounds settle most pieces without any root.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -50,6 +51,9 @@ class Problem:
         The centre and the neighbours stacked (``centre_grid`` and ``neighbour_grid`` are
         views of it): every constraint of a candidate is computed against all of them at
         once.
+    memo : dict
+        What :func:`check` derives from the problem alone and reuses for every candidate on
+        the problem's grid (the row layout of the constraint polynomials); filled on use.
     """
 
     t0: float
@@ -64,6 +68,7 @@ class Problem:
     centre_grid: np.ndarray
     neighbour_grid: np.ndarray
     refs: np.ndarray
+    memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def build(cls, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, parts, params: Params,
@@ -147,7 +152,8 @@ class Check:
 def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
     """The plan and the stacked references (centre, then neighbours) on one grid.
 
-    Returns ``grid (G + 1,)``, ``P (G, m1, d)`` and ``refs (1 + J, G, m1, d)``."""
+    Returns ``grid (G + 1,)``, ``P (G, m1, d)`` and ``refs (1 + J, G, m1, d)`` (``P`` may be
+    ``plan.coeffs`` itself: do not write into it)."""
     pgrid = problem.grid
     if extra is None and plan.breaks.shape[0] == 2:  # one piece: the problem's grid
         grid = pgrid
@@ -157,7 +163,7 @@ def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
             grid = pgrid
     refs = problem.refs
     m1 = max(plan.coeffs.shape[1], refs.shape[2])
-    P = pc.on_grid(plan, grid, m1)
+    P = pc.on_grid(plan, grid, m1, copy=False)
     if grid is not pgrid:
         idx = np.clip(np.searchsorted(pgrid, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1,
                       0, pgrid.shape[0] - 2)
@@ -170,15 +176,81 @@ def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
     return grid, P, refs
 
 
-@dataclass(slots=True)
-class _Rows:
-    """The constraint polynomials of one candidate, ready for :func:`extrema.grouped_max`."""
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Which rows of the stacked constraint polynomials belong to which constraint.
 
-    groups: list
-    hs: list
+    The groups are, in order, the task (its rows on the grid, or those from ``task_from``),
+    safety (neighbour ``j``'s rows on the grid are ``j*G .. j*G + G - 1``), speed and
+    control, the last three only when asked. ``sign`` and ``offset`` turn the squared
+    distances ``|p - c|^2, |p - p_j|^2`` (shape ``(1 + J, G, q)``) into the task and
+    safety rows in place: ``g = |p - c|^2 - D^2`` and ``4R^2 - |p - p_j|^2``.
+    """
+
+    names: tuple
+    sizes: list
     floors: list
     decide: list
-    names: list
+    strides: list
+    h: np.ndarray
+    hl: list
+    sign: np.ndarray
+    offset: np.ndarray
+    scales: dict = field(default_factory=dict)
+
+    def scale(self, q: int) -> np.ndarray:
+        """``h[:, None] ** arange(q)`` for :func:`extrema.bernstein` (kept per ``q``)."""
+        out = self.scales.get(q)
+        if out is None:
+            out = self.scales[q] = extrema.powers(self.h, q)
+        return out
+
+
+def _layout(prm: Params, h: np.ndarray, J: int, exact: bool, use_nb: bool, speed: bool,
+            control: bool, task_rows: np.ndarray | None) -> _Layout:
+    G = h.shape[0]
+    names, sizes, floors, hs = ["task"], [G], [-np.inf if exact else TASK_ATOL], [h]
+    if task_rows is not None:
+        sizes[0], hs[0] = task_rows.shape[0], h[task_rows]
+    if use_nb:
+        names.append("safety")
+        sizes.append(J * G)
+        floors.append(-np.inf if exact else SAFETY_ATOL)
+        hs += [h] * J
+    if speed:
+        names.append("speed")
+        sizes.append(G)
+        floors.append(-np.inf if exact else prm.v_max**2 * (1.0 + LIMIT_RTOL) ** 2)
+        hs.append(h)
+    if control:
+        names.append("control")
+        sizes.append(G)
+        floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
+        hs.append(h)
+    # In bound mode a violated constraint is settled by any value over its limit (for
+    # safety, once no other neighbour can be closer: its neighbour names the binding one).
+    decide = [not exact] * len(names)
+    # A safety row's owner is its neighbour; every other group has one owner.
+    strides = [G if n == "safety" else sz for n, sz in zip(names, sizes, strict=True)]
+    h_all = hs[0] if len(hs) == 1 else np.concatenate(hs)
+    n_ref = 1 + (J if use_nb else 0)
+    sign = np.full((n_ref, 1, 1), -1.0)
+    sign[0] = 1.0
+    offset = np.full((n_ref, 1), 4.0 * prm.R * prm.R)
+    offset[0] = -(prm.D * prm.D)
+    return _Layout(tuple(names), sizes, floors, decide, strides, h_all, h_all.tolist(),
+                   sign, offset)
+
+
+@dataclass(slots=True)
+class _Rows:
+    """The constraint polynomials of one candidate, ready for :func:`extrema.grouped_max`.
+
+    ``blocks`` hold the rows of the groups of ``layout`` in order (the task and safety rows
+    may share one block)."""
+
+    blocks: list
+    layout: _Layout
     grid: np.ndarray
     g: np.ndarray
     task_rows: np.ndarray | None
@@ -194,94 +266,94 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
     extra = None if task_from is None else np.array([task_from])
     grid, P, refs = _plan_on_grid(problem, plan, extra)
     G = P.shape[0]
-    h = grid[1:] - grid[:-1]
     J = refs.shape[0] - 1
     use_nb = neighbours and J > 0
-    # |p - c|^2 and every |p - p_j|^2 in one go.
-    sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
-    g = sq[0]
-    g[:, 0] -= prm.D * prm.D
+    speed = exact or prm.v_max is not None
+    control = exact or prm.u_max is not None
     task_rows, end_only = None, False
     if task_from is not None:
         task_rows = np.nonzero(grid[:-1] >= task_from - 1e-12 * (1.0 + abs(task_from)))[0]
         if task_rows.size == 0:  # only the final instant is asked
             task_rows, end_only = np.array([G - 1]), True
-    groups = [g if task_rows is None else g[task_rows]]
-    hs = [h if task_rows is None else h[task_rows]]
-    floors = [-np.inf if exact else TASK_ATOL]
-    names = ["task"]
-    if use_nb:
-        f = sq[1:].reshape(J * G, -1)
-        np.negative(f, out=f)
-        f[:, 0] += 4.0 * prm.R * prm.R
-        groups.append(f)
-        hs.append(np.concatenate([h] * J))
-        floors.append(-np.inf if exact else SAFETY_ATOL)
-        names.append("safety")
-    if exact or prm.v_max is not None:
-        groups.append(pc.sqnorm(pc.derivative(P, 1)))
-        hs.append(h)
-        floors.append(-np.inf if exact else prm.v_max**2 * (1.0 + LIMIT_RTOL) ** 2)
-        names.append("speed")
-    if exact or prm.u_max is not None:
-        groups.append(pc.sqnorm(pc.derivative(P, 2)))
-        hs.append(h)
-        floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
-        names.append("control")
-    # In bound mode a violated constraint is settled by any value over its limit (for
-    # safety, once no other neighbour can be closer: its neighbour names the binding one).
-    decide = [not exact] * len(names)
-    return _Rows(groups, hs, floors, decide, names, grid, g, task_rows, end_only, G, prm,
+    if task_rows is None and grid is problem.grid:  # the layout is the problem's
+        key = (exact, use_nb, speed, control)
+        lay = problem.memo.get(key)
+        if lay is None:
+            lay = problem.memo[key] = _layout(prm, grid[1:] - grid[:-1], J, exact, use_nb,
+                                              speed, control, None)
+    else:
+        lay = _layout(prm, grid[1:] - grid[:-1], J, exact, use_nb, speed, control, task_rows)
+    # |p - c|^2 and every |p - p_j|^2 in one go, then g and 4R^2 - |p - p_j|^2 in place.
+    sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
+    sq *= lay.sign
+    sq[..., 0] += lay.offset
+    g = sq[0]
+    if task_rows is None:
+        blocks = [sq.reshape(-1, sq.shape[2])]
+    else:
+        blocks = [g[task_rows]] + ([sq[1:].reshape(J * G, -1)] if use_nb else [])
+    if speed:
+        blocks.append(pc.sqnorm(pc.derivative(P, 1)))
+    if control:
+        blocks.append(pc.sqnorm(pc.derivative(P, 2)))
+    return _Rows(blocks, lay, grid, g, task_rows, end_only, G, prm,
                  exact and task_from is None and neighbours)
 
 
 def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
-    out = {"task": (-np.inf, np.nan), "safety": (np.inf, np.nan, -1),
-           "speed": (np.nan, np.nan), "control": (np.nan, np.nan)}
-    vals, taus, rows, bounds = vals.tolist(), taus.tolist(), rows.tolist(), bounds.tolist()
-    for k, name in enumerate(r.names):
+    task, task_t = -np.inf, np.nan
+    safety, safety_t, who = np.inf, np.nan, -1
+    out = {"speed": (np.nan, np.nan), "control": (np.nan, np.nan)}
+    for k, name in enumerate(r.layout.names):
         local = rows[k] - bounds[k]
         if name == "task":
             piece = local if r.task_rows is None else int(r.task_rows[local])
             if r.end_only:
                 h = r.grid[-1:] - r.grid[-2:-1]
-                value = float(extrema.poly_values(r.g[piece:piece + 1], h)[0])
-                out["task"] = (value, float(r.grid[-1]))
+                task = float(extrema.poly_values(r.g[piece:piece + 1], h)[0])
+                task_t = float(r.grid[-1])
             else:
-                out["task"] = (float(vals[k]), float(r.grid[piece] + taus[k]))
+                task, task_t = vals[k], float(r.grid[piece]) + taus[k]
         elif name == "safety":
             who, piece = divmod(local, r.G)
-            out["safety"] = (-float(vals[k]), float(r.grid[piece] + taus[k]), int(who))
+            safety, safety_t = -vals[k], float(r.grid[piece]) + taus[k]
         else:
-            out[name] = (float(np.sqrt(max(vals[k], 0.0))), float(r.grid[local] + taus[k]))
-    return Check(out["task"][0], out["task"][1], out["safety"][0], out["safety"][1],
-                 out["safety"][2], out["speed"][0], out["speed"][1], out["control"][0],
-                 out["control"][1], r.params, r.exact)
+            out[name] = (math.sqrt(max(vals[k], 0.0)), float(r.grid[local]) + taus[k])
+    return Check(task, task_t, safety, safety_t, who, out["speed"][0], out["speed"][1],
+                 out["control"][0], out["control"][1], r.params, r.exact)
 
 
 def _evaluate(all_rows: list[_Rows]) -> list[Check]:
-    groups = [x for r in all_rows for x in r.groups]
-    q = max(x.shape[1] for x in groups)
-    sizes = [x.shape[0] for x in groups]
-    if len(groups) == 1 or all(x.shape[1] == q for x in groups):
-        f_all = groups[0] if len(groups) == 1 else np.concatenate(groups)
+    blocks = [x for r in all_rows for x in r.blocks]
+    q = max(x.shape[1] for x in blocks)
+    if len(blocks) == 1 or all(x.shape[1] == q for x in blocks):
+        f_all = blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
     else:
-        f_all = np.zeros((sum(sizes), q))
+        f_all = np.zeros((sum(x.shape[0] for x in blocks), q))
         k = 0
-        for x in groups:
+        for x in blocks:
             f_all[k:k + x.shape[0], : x.shape[1]] = x
             k += x.shape[0]
-    hs = [x for r in all_rows for x in r.hs]
-    h_all = hs[0] if len(hs) == 1 else np.concatenate(hs)
-    floors = np.array([x for r in all_rows for x in r.floors])
-    decide = np.array([x for r in all_rows for x in r.decide])
-    bounds = np.array([0] + sizes).cumsum()
-    strides = [r.G if name == "safety" else f_all.shape[0]
-               for r in all_rows for name in r.names]
-    vals, taus, rows = extrema.grouped_max(f_all, h_all, bounds, floors, decide, strides)
+    lays = [r.layout for r in all_rows]
+    if len(lays) == 1:
+        lay = lays[0]
+        h_all, hl, scale = lay.h, lay.hl, lay.scale(q)
+        sizes, floors, decide, strides = lay.sizes, lay.floors, lay.decide, lay.strides
+    else:
+        h_all = np.concatenate([x.h for x in lays])
+        hl, scale = None, None
+        sizes = [s for x in lays for s in x.sizes]
+        floors = [s for x in lays for s in x.floors]
+        decide = [s for x in lays for s in x.decide]
+        strides = [s for x in lays for s in x.strides]
+    bounds = [0]
+    for s in sizes:
+        bounds.append(bounds[-1] + s)
+    vals, taus, rows = extrema.grouped_max_lists(f_all, h_all, bounds, floors, decide,
+                                                 strides, scale=scale, hl=hl)
     out, k = [], 0
     for r in all_rows:
-        n = len(r.groups)
+        n = len(r.layout.names)
         out.append(_assemble(r, vals[k:k + n], taus[k:k + n], rows[k:k + n],
                              bounds[k:k + n + 1]))
         k += n

@@ -296,7 +296,8 @@ def union_breaks(*all_breaks: np.ndarray) -> np.ndarray:
     return b
 
 
-def on_grid(p: Pieces, grid: np.ndarray, m1: int | None = None) -> np.ndarray:
+def on_grid(p: Pieces, grid: np.ndarray, m1: int | None = None, *,
+            copy: bool = True) -> np.ndarray:
     """Coefficients of ``p`` re-expanded at the start of every interval of ``grid``.
 
     Parameters
@@ -306,14 +307,17 @@ def on_grid(p: Pieces, grid: np.ndarray, m1: int | None = None) -> np.ndarray:
     grid : array, shape (G + 1,)
     m1 : int, optional
         Pad to this many coefficients.
+    copy : bool
+        ``False`` returns ``p.coeffs`` itself when ``p`` is already on ``grid`` (for callers
+        that only read the result).
 
     Returns
     -------
     array, shape (G, m1, d)
     """
     c = p.coeffs if m1 is None else pad_degree(p.coeffs, m1)
-    if p.breaks.shape[0] == grid.shape[0] and (p.breaks == grid).all():
-        return c if c is not p.coeffs else c.copy()
+    if p.breaks.shape[0] == grid.shape[0] and p.breaks.tolist() == grid.tolist():
+        return c if c is not p.coeffs or not copy else c.copy()
     starts = grid[:-1]
     mids = 0.5 * (grid[:-1] + grid[1:])
     idx = np.clip(np.searchsorted(p.breaks, mids, side="right") - 1, 0, p.coeffs.shape[0] - 1)
