@@ -37,7 +37,8 @@ class Problem:
     centre : Pieces
         Predicted centre on ``[t0, tf]``.
     neighbours : tuple of Pieces
-        Predicted neighbours on ``[t0, tf]``.
+        Predicted neighbours on ``[t0, tf]`` (a property: views of ``neighbour_grid``, made
+        on first use, since most replans never need them one by one).
     params : Params
     terminal : tuple of two arrays (d,), or None
         Fixed terminal state ``(p_f, v_f)`` at ``tf``.
@@ -52,8 +53,9 @@ class Problem:
         views of it): every constraint of a candidate is computed against all of them at
         once.
     memo : dict
-        What :func:`check` derives from the problem alone and reuses for every candidate on
-        the problem's grid (the row layout of the constraint polynomials); filled on use.
+        What is derived from the problem alone and reused, filled on first use: the row
+        layout of the constraint polynomials :func:`check` builds for every candidate on
+        the problem's grid, the ``neighbours`` pieces, the planner's offsets at ``t0``.
     """
 
     t0: float
@@ -61,7 +63,6 @@ class Problem:
     p0: np.ndarray
     v0: np.ndarray
     centre: pc.Pieces
-    neighbours: tuple[pc.Pieces, ...]
     params: Params
     terminal: tuple[np.ndarray, np.ndarray] | None
     grid: np.ndarray
@@ -80,9 +81,15 @@ class Problem:
             allc = pc.pad_degree(allc.reshape((-1,) + allc.shape[2:]), 4).reshape(
                 allc.shape[:2] + (4, allc.shape[3]))
         cg, ng = allc[0], allc[1:]
-        centre = pc.Pieces(grid, cg)
-        neighbours = tuple(pc.Pieces(grid, ng[j]) for j in range(ng.shape[0]))
-        return cls(t0, tf, p0, v0, centre, neighbours, params, terminal, grid, cg, ng, allc)
+        return cls(t0, tf, p0, v0, pc.Pieces(grid, cg), params, terminal, grid, cg, ng, allc)
+
+    @property
+    def neighbours(self) -> tuple[pc.Pieces, ...]:
+        out = self.memo.get("neighbours")
+        if out is None:
+            out = self.memo["neighbours"] = tuple(
+                [pc.Pieces(self.grid, x) for x in self.neighbour_grid])
+        return out
 
     @property
     def dim(self) -> int:

@@ -25,6 +25,7 @@ certified globally optimal. If no candidate is feasible, the task constraint is 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -55,19 +56,36 @@ _SINGLE_PIECE = (PolynomialArc, Cubic, Coast)
 
 
 
-def _trajectory(name: str, traj, d: int | None) -> Trajectory:
+def _name(j: int) -> str:
+    """Name of part ``j`` of a problem in error messages: the centre, then the neighbours."""
+    return "centre" if j == 0 else f"neighbours[{j - 1}]"
+
+
+class _Names:
+    """``names[j]`` of :func:`planner.pieces.stack_on_grid`, built only for a message."""
+
+    __slots__ = ()
+
+    def __getitem__(self, j: int) -> str:
+        return _name(j)
+
+
+def _trajectory(j: int, traj, d: int | None) -> Trajectory:
+    """Check part ``j`` (:func:`_name`) of a problem: a polynomial Trajectory of dimension
+    ``d``."""
     if not isinstance(traj, Trajectory):
-        raise TypeError(f"{name} must be a primitives.Trajectory, got {type(traj).__name__}")
+        raise TypeError(f"{_name(j)} must be a primitives.Trajectory, got "
+                        f"{type(traj).__name__}")
     arcs = traj.arcs
     simple = len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE  # one polynomial piece
     if d is not None and (arcs[0].coeffs.shape[1] if simple else traj.dim) != d:
-        raise ValueError(f"{name} must have dimension {d}, got {traj.dim}")
+        raise ValueError(f"{_name(j)} must have dimension {d}, got {traj.dim}")
     if not simple and not traj.is_polynomial:
-        raise ValueError(f"{name} must be polynomial in time, got arc kinds {traj.kinds}")
+        raise ValueError(f"{_name(j)} must be polynomial in time, got arc kinds {traj.kinds}")
     return traj
 
 
-def _raw_pieces(name: str, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+def _raw_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """``traj.polynomial_pieces()``, read straight from the arcs when they are single
     polynomial pieces (cubics, coasts: the common case of a prediction)."""
     arcs = traj.arcs
@@ -81,6 +99,28 @@ def _raw_pieces(name: str, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         return traj.breaks, coeffs
     breaks, coeffs = traj.polynomial_pieces()
     return np.asarray(breaks, dtype=float), np.asarray(coeffs, dtype=float)
+
+
+def _start_offsets(problem: Problem) -> tuple[list, list, list]:
+    """Per reference (the centre, then every neighbour) at ``t0``: ``|x - p0|^2``,
+    ``2 (x - p0).(x' - v0)`` and ``|x' - v0|``, as Python floats (kept in ``problem.memo``).
+    """
+    out = problem.memo.get("start")
+    if out is None:
+        p0, v0 = problem.p0.tolist(), problem.v0.tolist()
+        sq, rate, speed = [], [], []
+        for x, w in problem.refs[:, 0, :2].tolist():
+            s = r = u = 0.0
+            for xa, pa, wa, va in zip(x, p0, w, v0, strict=True):
+                dd, dw = xa - pa, wa - va
+                s += dd * dd
+                r += dd * dw
+                u += dw * dw
+            sq.append(s)
+            rate.append(2.0 * r)
+            speed.append(math.sqrt(u))
+        out = problem.memo["start"] = (sq, rate, speed)
+    return out
 
 
 def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
@@ -105,28 +145,26 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
     tf = t0 + T
     if not tf > t0:
         raise ValueError(f"horizon must be resolvable at t0={t0!r}, got horizon={T!r}")
-    centre = _trajectory("centre", centre, d)
+    parts = [_raw_pieces(_trajectory(0, centre, d))]
     if isinstance(neighbours, Trajectory) or not isinstance(neighbours, Sequence | tuple):
         neighbours = tuple(neighbours) if not isinstance(neighbours, Trajectory) else (
             neighbours,)
-    nbs = tuple(_trajectory(f"neighbours[{j}]", n, d) for j, n in enumerate(neighbours))
+    for j, traj in enumerate(neighbours, 1):
+        parts.append(_raw_pieces(_trajectory(j, traj, d)))
     term = None
     if terminal is not None:
         if not isinstance(terminal, Sequence | tuple | np.ndarray) or len(terminal) != 2:
             raise ValueError(f"terminal must be a pair (p_f, v_f), got {terminal!r}")
         term = (finite_array("terminal[0]", terminal[0], shape=(d,)),
                 finite_array("terminal[1]", terminal[1], shape=(d,)))
-    parts = [_raw_pieces("centre", centre)]
-    parts += [_raw_pieces(f"neighbours[{j}]", n) for j, n in enumerate(nbs)]
-    names = ["centre"] + [f"neighbours[{j}]" for j in range(len(nbs))]
-    problem = Problem.build(t0, tf, p0, v0, parts, params, term, names)
-    if nbs:
-        dd = problem.neighbour_grid[:, 0, 0] - p0
-        gaps = np.einsum("jd,jd->j", dd, dd)
-        j = int(gaps.argmin())
-        if gaps[j] <= (COINCIDENT_ATOL * (1.0 + params.R)) ** 2:
+    problem = Problem.build(t0, tf, p0, v0, parts, params, term, _Names())
+    if len(parts) > 1:
+        gaps = _start_offsets(problem)[0][1:]
+        g = min(gaps)
+        if g <= (COINCIDENT_ATOL * (1.0 + params.R)) ** 2:
+            j = gaps.index(g)
             raise ValueError(f"neighbours[{j}] coincides with the boid at t0={t0!r} "
-                             f"(distance {float(np.sqrt(gaps[j]))!r})")
+                             f"(distance {math.sqrt(g)!r})")
     return problem
 
 
@@ -172,24 +210,20 @@ def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
     active at ``t0`` and worsening (``g = 0, g' > 0`` or margin ``0``, margin' ``< 0``): no
     finite control can keep it then, since ``u`` enters only at second order."""
     prm = problem.params
-    # Offsets of the centre (row 0) and of every neighbour from the boid at t0.
-    x0 = problem.refs[:, 0]
-    dd = x0[:, 0] - problem.p0
-    dw = x0[:, 1] - problem.v0
-    sq = np.einsum("jd,jd->j", dd, dd)
-    rate = 2.0 * np.einsum("jd,jd->j", dd, dw)
-    speed = np.sqrt(np.einsum("jd,jd->j", dw, dw))
-    g0 = float(sq[0]) - prm.D**2
-    task_lost = g0 > -TASK_ATOL and float(rate[0]) > TANGENT_RTOL * prm.D * (
-        float(speed[0]) + prm.D / problem.horizon)
+    # Offsets of the centre (entry 0) and of every neighbour from the boid at t0.
+    sq, rate, speed = _start_offsets(problem)
+    g0 = sq[0] - prm.D**2
+    task_lost = g0 > -TASK_ATOL and rate[0] > TANGENT_RTOL * prm.D * (
+        speed[0] + prm.D / problem.horizon)
     m0, safety_lost = np.inf, False
-    if sq.shape[0] > 1:
-        m = sq[1:] - 4.0 * prm.R**2
-        m0 = float(m.min())
+    if len(sq) > 1:
+        r2 = 4.0 * prm.R**2
+        m0 = min(sq[1:]) - r2
         if m0 < SAFETY_ATOL:
-            lost = (m < SAFETY_ATOL) & (rate[1:] < -TANGENT_RTOL * prm.R * (
-                speed[1:] + prm.R / problem.horizon))
-            safety_lost = bool(lost.any())
+            tol = TANGENT_RTOL * prm.R
+            safety_lost = any(
+                s - r2 < SAFETY_ATOL and r < -tol * (w + prm.R / problem.horizon)
+                for s, r, w in zip(sq[1:], rate[1:], speed[1:], strict=True))
     return g0, m0, task_lost, safety_lost
 
 

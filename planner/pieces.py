@@ -240,22 +240,27 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
     tol = TIME_ATOL * (1.0 + abs(t0) + abs(tf)) * 1e3
     parts = list(parts)
     single = True  # every motion is one piece covering the horizon
+    starts_at = []
     for j, (b, c) in enumerate(parts):
-        if b[0] > t0 + tol:
+        bl = b.tolist()
+        if bl[0] > t0 + tol:
             name = names[j] if names is not None else f"parts[{j}]"
-            raise ValueError(f"{name} starts at t={float(b[0])!r}, after the plan's start "
+            raise ValueError(f"{name} starts at t={bl[0]!r}, after the plan's start "
                              f"t0={t0!r}")
-        if b[-1] < tf - tol:
+        starts_at.append(bl[0])
+        if bl[-1] < tf - tol:
             parts[j] = _coast_tails(b, c, tf)
             single = False
-        elif b.shape[0] != 2:
+        elif len(bl) != 2:
             single = False
     m1 = max(c.shape[1] for _, c in parts)
     if single:  # the common case of predictions: the grid is the horizon itself
-        allc = np.array([c[0] if c.shape[1] == m1 else pad_degree(c, m1)[0]
-                         for _, c in parts])
-        h = np.array([t0 - b[0] for b, _ in parts])
-        return np.array([t0, tf]), (shift(allc, h) if h.any() else allc)[:, None]
+        allc = np.concatenate([c if c.shape[1] == m1 else pad_degree(c, m1)
+                               for _, c in parts])
+        h = [t0 - b0 for b0 in starts_at]
+        if any(h):
+            allc = shift(allc, np.array(h))
+        return np.array([t0, tf]), allc[:, None]
     allb = np.concatenate([b for b, _ in parts])
     inner = allb[(allb > t0 + tol) & (allb < tf - tol)]
     grid = np.unique(np.concatenate(([t0], inner, [tf])))

@@ -6,9 +6,14 @@ argument and its value; private hooks then compute on arrays that are known to b
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
+
+#: Arrays up to this many elements are checked for finiteness on Python floats (cheaper
+#: than two NumPy calls on a tiny array); larger ones with NumPy.
+_SMALL = 64
 
 __all__ = ["describe", "finite_scalar", "finite_array", "finite_view", "positive_scalar",
            "nonnegative_scalar", "optional_positive", "integer_at_least", "interval"]
@@ -26,6 +31,8 @@ def finite_scalar(name: str, value) -> float:
     Accepts Python and NumPy reals and 0-d real arrays; ``bool``, complex, strings and
     arrays with more than one element are a ``TypeError``, non-finite values a ``ValueError``.
     """
+    if type(value) is float and math.isfinite(value):  # the common case, checked first
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
         arr = None if isinstance(value, str | bytes) else np.asarray(value)
         if (arr is None or arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number)
@@ -82,9 +89,16 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
         raise ValueError(f"{name} must have last axis of length {last}, got shape {arr.shape}")
     if shape is not None and arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got shape {arr.shape}")
-    if arr.size and not np.all(np.isfinite(arr)):
+    if not _all_finite(arr):
         raise ValueError(f"{name} must be finite, got {describe(value)}")
     return arr
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    """Whether every element of the float array ``arr`` is finite (``True`` when empty)."""
+    if arr.size <= _SMALL:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
 
 
 def finite_view(name: str, value) -> np.ndarray:
@@ -94,7 +108,7 @@ def finite_view(name: str, value) -> np.ndarray:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be a real array, got {describe(value)}") from exc
-    if arr.size and not np.isfinite(arr).all():
+    if not _all_finite(arr):
         raise ValueError(f"{name} must be finite, got {describe(value)}")
     return arr
 
