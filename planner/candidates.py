@@ -19,10 +19,11 @@ exactly (:func:`planner.feasibility.check`) and keeps the cheapest feasible one.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
-from primitives import kernels
+from primitives import kernels, symbolic
 from primitives.arcs import Arc, Coast, Cubic, PolynomialArc
 from primitives.junctions import tracking_entries
 from primitives.tracking import SafetyTracking, TaskTracking
@@ -78,6 +79,15 @@ def coast_end_offset(problem: Problem) -> np.ndarray:
     return problem.p0 + problem.v0 * problem.horizon - problem.centre_at(problem.tf)
 
 
+@cache
+def _terminal_touch_scalar():
+    """:func:`primitives.kernels.terminal_touch` on Python floats, one axis per call
+    (``math`` back end of the same derivation: the same operations, without NumPy calls on
+    ``(d,)`` arrays)."""
+    return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
+                             ("a", "b", "offset", "multiplier"), backend="math")
+
+
 def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candidate | None:
     """The cubic ending on the task circle at ``tf`` with ``u(tf) = 0`` (``None`` if the
     coast ends inside the circle or exactly at the centre); ``offset`` is
@@ -85,11 +95,13 @@ def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candid
     T = problem.horizon
     W = coast_end_offset(problem) if offset is None else offset
     Wn = float(np.sqrt(W @ W))
-    if Wn <= problem.params.D or Wn == 0.0:
+    D = problem.params.D
+    if Wn <= D or Wn == 0.0:
         return None
-    a, b, _, _ = kernels.terminal_touch()(T, W, Wn, problem.params.D)
+    f = _terminal_touch_scalar()
+    ab = [f(T, w, Wn, D)[:2] for w in W.tolist()]
     arc = Cubic._from_state(problem.t0, problem.tf, problem.p0, problem.v0,
-                            np.asarray(b, float), np.asarray(a, float))
+                            [b for _, b in ab], [a for a, _ in ab])
     return Candidate("terminal-touch", (arc,), _cubic_pieces(arc), arc.energy(), True)
 
 

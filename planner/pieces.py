@@ -12,6 +12,7 @@ vector pieces. Nothing here assumes two spatial dimensions.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from functools import cache
 from math import comb
 from typing import NamedTuple
@@ -106,13 +107,16 @@ def evaluate(p: Pieces, t: float, order: int = 0) -> np.ndarray:
     Uses the piece that starts at or before ``t`` (right-continuous at breaks), the last
     piece at the final time.
     """
-    k = min(max(int(np.searchsorted(p.breaks, t, side="right")) - 1, 0), p.coeffs.shape[0] - 1)
+    breaks = p.breaks.tolist()
+    k = min(max(bisect_right(breaks, t) - 1, 0), p.coeffs.shape[0] - 1)
     c = derivative(p.coeffs[k: k + 1], order)[0] if order else p.coeffs[k]
-    tau = t - p.breaks[k]
-    out = c[-1].copy()
-    for i in range(c.shape[0] - 2, -1, -1):
-        out = out * tau + c[i]
-    return out
+    tau = float(t - breaks[k])
+    # Horner's rule on floats, axis by axis (the same operations as on the (d,) rows).
+    rows = c.tolist()
+    out = rows[-1]
+    for row in reversed(rows[:-1]):
+        out = [x * tau + a for x, a in zip(out, row, strict=True)]
+    return np.array(out, dtype=float)
 
 
 def values(p: Pieces, ts: np.ndarray, order: int = 0) -> np.ndarray:

@@ -12,11 +12,12 @@ The constrained and saturated arcs live in their own modules and derive from :cl
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import ClassVar
 
 import numpy as np
 
-from . import kernels
+from . import kernels, symbolic
 from . import polynomial as poly
 from ._validate import finite_array, interval
 from .tolerances import TIME_ATOL
@@ -172,7 +173,32 @@ class PolynomialArc(Arc):
 
 
 def _cubic_coeffs(p0, v0, u0, jerk) -> np.ndarray:
-    return np.stack([p0, v0, 0.5 * u0, jerk / 6.0])
+    """Ascending coefficients ``(p0, v0, u0 / 2, jerk / 6)`` of a cubic, shape (4, d)."""
+    p0 = np.asarray(p0, dtype=float)
+    c = np.empty((4,) + p0.shape)
+    c[0] = p0
+    c[1] = v0
+    np.multiply(u0, 0.5, out=c[2])
+    np.divide(jerk, 6.0, out=c[3])
+    return c
+
+
+@cache
+def _cubic_energy_scalar():
+    """``(T, a, b) -> 1/2 integral u**2`` on one axis for ``u = b + a tau``, on Python floats
+    (``math`` back end of the derivation :func:`primitives.kernels.cubic_energy` uses)."""
+    return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy",
+                             backend="math")
+
+
+def _axis_sum(values: list) -> float:
+    """Sum over axes in the order ``np.sum`` adds them (one after the other below 8)."""
+    if len(values) >= 8:
+        return float(np.sum(values))
+    total = 0.0
+    for v in values:
+        total += v
+    return total
 
 
 @dataclass(frozen=True, slots=True)
@@ -244,7 +270,10 @@ class Cubic(PolynomialArc):
 
     def energy(self) -> float:
         T = self.t1 - self.t0
-        return float(np.sum(kernels.cubic_energy()(T, self.jerk, self.u0)))
+        f = _cubic_energy_scalar()
+        c2, c3 = self.coeffs[2:4].tolist()
+        # Per axis on floats: the same operations as kernels.cubic_energy on (jerk, u0).
+        return _axis_sum([f(T, 6.0 * j, 2.0 * u) for j, u in zip(c3, c2, strict=True)])
 
 
 @dataclass(frozen=True, slots=True)
@@ -264,8 +293,11 @@ class Coast(Cubic):
 
     @classmethod
     def _fast(cls, t0, t1, p0, v0) -> Coast:
-        z = np.zeros_like(np.asarray(p0, dtype=float))
-        return cls._make(t0, t1, _cubic_coeffs(p0, v0, z, z))
+        p0 = np.asarray(p0, dtype=float)
+        c = np.zeros((4,) + p0.shape)
+        c[0] = p0
+        c[1] = v0
+        return cls._make(t0, t1, c)
 
     def energy(self) -> float:
         return 0.0
