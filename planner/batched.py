@@ -5,9 +5,10 @@ neighbours. :func:`plan_many` returns the same plans as calling :func:`planner.p
 boid, but batches the work that is the same for all of them:
 
 1. every boid's data is validated and cut to the horizon (one :class:`Problem` each);
-2. the coasting candidates of all boids are checked exactly in one batched call (one
-   Bernstein transform and one batch of companion-matrix roots for the whole flock,
-   :func:`planner.feasibility.check_many`);
+2. the coasting candidates of all boids are checked in one batched call (one Bernstein
+   transform, one subdivision and one batch of companion-matrix roots for the whole flock,
+   :func:`planner.feasibility.check_many`), in bound mode as :func:`planner.plan` does: the
+   feasibility is exact, the plan's exact ``max_constraint`` is computed on first access;
 3. for the boids whose coast is infeasible, the terminal-touch closed form
    (:func:`primitives.kernels.terminal_touch`, NumPy back end) is evaluated for all of them
    at once and checked in one more batched call;
@@ -89,7 +90,7 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
             easy.append(i)
     # Step 2: every coast at once.
     coasts = {i: cd.coast(problems[i]) for i in easy}
-    checks = check_many([(problems[i], coasts[i].pieces) for i in easy])
+    checks = check_many([(problems[i], coasts[i].pieces) for i in easy], exact=False)
     left = []
     for i, chk in zip(easy, checks, strict=True):
         if chk.feasible:
@@ -101,7 +102,7 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
     # Step 3: the terminal touch of the rest, closed form vectorised over boids.
     touches = _terminal_touches([problems[i] for i in left])
     have = [(i, c) for i, c in zip(left, touches, strict=True) if c is not None]
-    checks = check_many([(problems[i], c.pieces) for i, c in have])
+    checks = check_many([(problems[i], c.pieces) for i, c in have], exact=False)
     for (i, cand), chk in zip(have, checks, strict=True):
         if chk.feasible:
             plans[i] = _finish(problems[i], cand, chk, "optimal",
