@@ -76,7 +76,10 @@ def coast(problem: Problem) -> Candidate:
 
 def coast_end_offset(problem: Problem) -> np.ndarray:
     """``W = p0 + v0 T - c(tf)``: where the coast ends relative to the centre, shape (d,)."""
-    return problem.p0 + problem.v0 * problem.horizon - problem.centre_at(problem.tf)
+    T = problem.horizon
+    c = pc.evaluate_list(problem.centre, problem.tf)
+    return np.array([p + v * T - x for p, v, x in zip(problem.p0.tolist(), problem.v0.tolist(),
+                                                      c, strict=True)])
 
 
 @cache

@@ -65,11 +65,9 @@ def _subdivided_bounds(b: np.ndarray, level: list, slack: list) -> tuple[list, l
     for _ in range(SUBDIVISIONS):
         cur = (cur @ S).reshape(-1, q)
         owner = [o for o in owner for _ in (0, 1)]
-        ub = cur.max(axis=1).tolist()
-        em = np.maximum(cur[:, 0], cur[:, -1]).tolist()
         keep = []
-        for i, o in enumerate(owner):
-            u, e, lv = ub[i], em[i], level[o]
+        for i, (o, row) in enumerate(zip(owner, cur.tolist(), strict=True)):
+            u, e, lv = max(row), max(row[0], row[-1]), level[o]
             if u <= lv:  # below the level everywhere
                 bound[o] = max(bound[o], u)
             elif u <= e + slack[o] and e <= lv:  # the half's maximum is an end value
@@ -294,10 +292,15 @@ def grouped_max_lists(f: np.ndarray, h: np.ndarray, bounds: list, floors: list,
     if hl is None:
         hl = h.tolist()
     ng = len(bounds) - 1
-    best = [max(em[bounds[k]:bounds[k + 1]]) for k in range(ng)]
-    top = [max(ub[bounds[k]:bounds[k + 1]]) for k in range(ng)]
+    best, top, low = [], [], True  # per group: best end value, Bernstein top; all below
+    for k in range(ng):
+        a, z = bounds[k], bounds[k + 1]
+        best.append(max(em[a:z]))
+        t = max(ub[a:z])
+        top.append(t)
+        low = low and t <= floors[k]
     taus: dict[int, float] = {}  # times that are not the end holding the row's end value
-    if any(top[k] > floors[k] for k in range(ng)):
+    if not low:
         _refine(f, h, b, bounds, floors, decide, strides, ub, em, best, taus)
     # Each group's largest value, where and which row (its Bernstein top instead when the
     # group is below its floor and the top is larger: a bound).
@@ -323,12 +326,20 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
     value on entry) and ``taus`` (time of a row's value when it is not an end) in place."""
     ng = len(bounds) - 1
     level = [max(best[k], floors[k]) for k in range(ng)]
-    sl = (1e-13 * (1.0 + np.abs(b).max(axis=1))).tolist()
+    # Rows whose bound exceeds their group's level, and their slack (relative to the size
+    # of their Bernstein coefficients) for telling an end maximum from an interior one.
+    over = [[r for r in range(bounds[k], bounds[k + 1]) if ub[r] > level[k]]
+            for k in range(ng)]
+    cand = [r for rs in over for r in rs]
+    if not cand:
+        return
+    sl = dict(zip(cand, [1e-13 * (1.0 + max(map(abs, row))) for row in b[cand].tolist()],
+                  strict=True))
     rows: list[int] = []
     gid: list[int] = []
     for k in range(ng):
-        a, z, lv = bounds[k], bounds[k + 1], level[k]
-        nk = [r for r in range(a, z) if ub[r] > vals[r] + sl[r] and ub[r] > lv]
+        a, z = bounds[k], bounds[k + 1]
+        nk = [r for r in over[k] if ub[r] > vals[r] + sl[r]]
         if nk and decide is not None and decide[k] and best[k] > floors[k]:
             # Over the floor already: settled unless another owner's row may be larger.
             if strides is None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -23,6 +24,10 @@ from .params import Params
 from .plan_tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
 
 __all__ = ["Problem", "Check", "check", "check_many", "summary_of", "slack_integral"]
+
+#: Row layouts of checks kept for reuse (one per grid shape, constraint set and parameters;
+#: every one-piece replan with the same horizon and neighbour count shares one).
+LAYOUT_CACHE: int = 256
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,9 +58,8 @@ class Problem:
         views of it): every constraint of a candidate is computed against all of them at
         once.
     memo : dict
-        What is derived from the problem alone and reused, filled on first use: the row
-        layout of the constraint polynomials :func:`check` builds for every candidate on
-        the problem's grid, the ``neighbours`` pieces, the planner's offsets at ``t0``.
+        What is derived from the problem alone and reused, filled on first use (the
+        ``neighbours`` pieces, the references' squared distances from ``p0`` at ``t0``).
     """
 
     t0: float
@@ -191,11 +195,13 @@ class _Layout:
     safety (neighbour ``j``'s rows on the grid are ``j*G .. j*G + G - 1``), speed and
     control, the last three only when asked. ``sign`` and ``offset`` turn the squared
     distances ``|p - c|^2, |p - p_j|^2`` (shape ``(1 + J, G, q)``) into the task and
-    safety rows in place: ``g = |p - c|^2 - D^2`` and ``4R^2 - |p - p_j|^2``.
+    safety rows in place: ``g = |p - c|^2 - D^2`` and ``4R^2 - |p - p_j|^2``. Shared
+    between checks (:func:`_layout` is cached): its arrays are read-only.
     """
 
     names: tuple
     sizes: list
+    bounds: list
     floors: list
     decide: list
     strides: list
@@ -209,27 +215,33 @@ class _Layout:
         """``h[:, None] ** arange(q)`` for :func:`extrema.bernstein` (kept per ``q``)."""
         out = self.scales.get(q)
         if out is None:
-            out = self.scales[q] = extrema.powers(self.h, q)
+            out = extrema.powers(self.h, q)
+            out.setflags(write=False)
+            self.scales[q] = out
         return out
 
 
-def _layout(prm: Params, h: np.ndarray, J: int, exact: bool, use_nb: bool, speed: bool,
-            control: bool, task_rows: np.ndarray | None) -> _Layout:
-    G = h.shape[0]
+@lru_cache(maxsize=LAYOUT_CACHE)
+def _layout(prm: Params, hl: tuple, J: int, exact: bool, use_nb: bool,
+            task_rows: tuple | None) -> _Layout:
+    """The :class:`_Layout` of a check on a grid with interval lengths ``hl`` (a replan's
+    one-piece grid is the same for every replan with the same horizon: cached)."""
+    G = len(hl)
+    h = np.array(hl)
     names, sizes, floors, hs = ["task"], [G], [-np.inf if exact else TASK_ATOL], [h]
     if task_rows is not None:
-        sizes[0], hs[0] = task_rows.shape[0], h[task_rows]
+        sizes[0], hs[0] = len(task_rows), h[list(task_rows)]
     if use_nb:
         names.append("safety")
         sizes.append(J * G)
         floors.append(-np.inf if exact else SAFETY_ATOL)
         hs += [h] * J
-    if speed:
+    if exact or prm.v_max is not None:
         names.append("speed")
         sizes.append(G)
         floors.append(-np.inf if exact else prm.v_max**2 * (1.0 + LIMIT_RTOL) ** 2)
         hs.append(h)
-    if control:
+    if exact or prm.u_max is not None:
         names.append("control")
         sizes.append(G)
         floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
@@ -245,8 +257,13 @@ def _layout(prm: Params, h: np.ndarray, J: int, exact: bool, use_nb: bool, speed
     sign[0] = 1.0
     offset = np.full((n_ref, 1), 4.0 * prm.R * prm.R)
     offset[0] = -(prm.D * prm.D)
-    return _Layout(tuple(names), sizes, floors, decide, strides, h_all, h_all.tolist(),
-                   sign, offset)
+    for a in (h_all, sign, offset):
+        a.setflags(write=False)
+    bounds = [0]
+    for sz in sizes:
+        bounds.append(bounds[-1] + sz)
+    return _Layout(tuple(names), sizes, bounds, floors, decide, strides, h_all,
+                   h_all.tolist(), sign, offset)
 
 
 @dataclass(slots=True)
@@ -259,6 +276,7 @@ class _Rows:
     blocks: list
     layout: _Layout
     grid: np.ndarray
+    gl: list
     g: np.ndarray
     task_rows: np.ndarray | None
     end_only: bool
@@ -282,14 +300,10 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
         task_rows = np.nonzero(grid[:-1] >= task_from - 1e-12 * (1.0 + abs(task_from)))[0]
         if task_rows.size == 0:  # only the final instant is asked
             task_rows, end_only = np.array([G - 1]), True
-    if task_rows is None and grid is problem.grid:  # the layout is the problem's
-        key = (exact, use_nb, speed, control)
-        lay = problem.memo.get(key)
-        if lay is None:
-            lay = problem.memo[key] = _layout(prm, grid[1:] - grid[:-1], J, exact, use_nb,
-                                              speed, control, None)
-    else:
-        lay = _layout(prm, grid[1:] - grid[:-1], J, exact, use_nb, speed, control, task_rows)
+    gl = grid.tolist()
+    hl = tuple([b - a for a, b in zip(gl[:-1], gl[1:], strict=True)])
+    lay = _layout(prm, hl, J, exact, use_nb,
+                  None if task_rows is None else tuple(task_rows.tolist()))
     # |p - c|^2 and every |p - p_j|^2 in one go, then g and 4R^2 - |p - p_j|^2 in place.
     sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
     sq *= lay.sign
@@ -303,7 +317,7 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
         blocks.append(pc.sqnorm(pc.derivative(P, 1)))
     if control:
         blocks.append(pc.sqnorm(pc.derivative(P, 2)))
-    return _Rows(blocks, lay, grid, g, task_rows, end_only, G, prm,
+    return _Rows(blocks, lay, grid, gl, g, task_rows, end_only, G, prm,
                  exact and task_from is None and neighbours)
 
 
@@ -320,42 +334,49 @@ def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
                 task = float(extrema.poly_values(r.g[piece:piece + 1], h)[0])
                 task_t = float(r.grid[-1])
             else:
-                task, task_t = vals[k], float(r.grid[piece]) + taus[k]
+                task, task_t = vals[k], r.gl[piece] + taus[k]
         elif name == "safety":
             who, piece = divmod(local, r.G)
-            safety, safety_t = -vals[k], float(r.grid[piece]) + taus[k]
+            safety, safety_t = -vals[k], r.gl[piece] + taus[k]
         else:
-            out[name] = (math.sqrt(max(vals[k], 0.0)), float(r.grid[local]) + taus[k])
+            out[name] = (math.sqrt(max(vals[k], 0.0)), r.gl[local] + taus[k])
     return Check(task, task_t, safety, safety_t, who, out["speed"][0], out["speed"][1],
                  out["control"][0], out["control"][1], r.params, r.exact)
 
 
-def _evaluate(all_rows: list[_Rows]) -> list[Check]:
-    blocks = [x for r in all_rows for x in r.blocks]
+def _stack(blocks: list) -> np.ndarray:
+    """The rows of ``blocks`` (arrays ``(n_b, q_b)``) in one array, zero-padded to the
+    largest ``q``."""
+    if len(blocks) == 1:
+        return blocks[0]
     q = max(x.shape[1] for x in blocks)
-    if len(blocks) == 1 or all(x.shape[1] == q for x in blocks):
-        f_all = blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+    if all(x.shape[1] == q for x in blocks):
+        return np.concatenate(blocks)
+    f_all = np.zeros((sum(x.shape[0] for x in blocks), q))
+    k = 0
+    for x in blocks:
+        f_all[k:k + x.shape[0], : x.shape[1]] = x
+        k += x.shape[0]
+    return f_all
+
+
+def _evaluate(all_rows: list[_Rows]) -> list[Check]:
+    if len(all_rows) == 1:
+        f_all = _stack(all_rows[0].blocks)
+        lay = all_rows[0].layout
+        h_all, hl, scale = lay.h, lay.hl, lay.scale(f_all.shape[1])
+        bounds, floors, decide, strides = lay.bounds, lay.floors, lay.decide, lay.strides
     else:
-        f_all = np.zeros((sum(x.shape[0] for x in blocks), q))
-        k = 0
-        for x in blocks:
-            f_all[k:k + x.shape[0], : x.shape[1]] = x
-            k += x.shape[0]
-    lays = [r.layout for r in all_rows]
-    if len(lays) == 1:
-        lay = lays[0]
-        h_all, hl, scale = lay.h, lay.hl, lay.scale(q)
-        sizes, floors, decide, strides = lay.sizes, lay.floors, lay.decide, lay.strides
-    else:
+        f_all = _stack([x for r in all_rows for x in r.blocks])
+        lays = [r.layout for r in all_rows]
         h_all = np.concatenate([x.h for x in lays])
         hl, scale = None, None
-        sizes = [s for x in lays for s in x.sizes]
+        bounds = [0]
+        for s in (s for x in lays for s in x.sizes):
+            bounds.append(bounds[-1] + s)
         floors = [s for x in lays for s in x.floors]
         decide = [s for x in lays for s in x.decide]
         strides = [s for x in lays for s in x.strides]
-    bounds = [0]
-    for s in sizes:
-        bounds.append(bounds[-1] + s)
     vals, taus, rows = extrema.grouped_max_lists(f_all, h_all, bounds, floors, decide,
                                                  strides, scale=scale, hl=hl)
     out, k = [], 0

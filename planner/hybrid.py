@@ -101,26 +101,32 @@ def _raw_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(breaks, dtype=float), np.asarray(coeffs, dtype=float)
 
 
-def _start_offsets(problem: Problem) -> tuple[list, list, list]:
-    """Per reference (the centre, then every neighbour) at ``t0``: ``|x - p0|^2``,
-    ``2 (x - p0).(x' - v0)`` and ``|x' - v0|``, as Python floats (kept in ``problem.memo``).
-    """
-    out = problem.memo.get("start")
+def _start_gaps(problem: Problem) -> list[float]:
+    """``|x(t0) - p0|^2`` of every reference (the centre, then each neighbour) as Python
+    floats, kept in ``problem.memo``."""
+    out = problem.memo.get("gaps")
     if out is None:
-        p0, v0 = problem.p0.tolist(), problem.v0.tolist()
-        sq, rate, speed = [], [], []
-        for x, w in problem.refs[:, 0, :2].tolist():
-            s = r = u = 0.0
-            for xa, pa, wa, va in zip(x, p0, w, v0, strict=True):
-                dd, dw = xa - pa, wa - va
+        p0 = problem.p0.tolist()
+        out = []
+        for x in problem.refs[:, 0, 0].tolist():
+            s = 0.0
+            for xa, pa in zip(x, p0, strict=True):
+                dd = xa - pa
                 s += dd * dd
-                r += dd * dw
-                u += dw * dw
-            sq.append(s)
-            rate.append(2.0 * r)
-            speed.append(math.sqrt(u))
-        out = problem.memo["start"] = (sq, rate, speed)
+            out.append(s)
+        problem.memo["gaps"] = out
     return out
+
+
+def _start_rate(problem: Problem, j: int) -> tuple[float, float]:
+    """``2 (x - p0).(x' - v0)`` and ``|x' - v0|`` at ``t0`` of reference ``j``."""
+    (x, w) = problem.refs[j, 0, :2].tolist()
+    r = u = 0.0
+    for xa, wa, pa, va in zip(x, w, problem.p0.tolist(), problem.v0.tolist(), strict=True):
+        dd, dw = xa - pa, wa - va
+        r += dd * dw
+        u += dw * dw
+    return 2.0 * r, math.sqrt(u)
 
 
 def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
@@ -159,7 +165,7 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
                 finite_array("terminal[1]", terminal[1], shape=(d,)))
     problem = Problem.build(t0, tf, p0, v0, parts, params, term, _Names())
     if len(parts) > 1:
-        gaps = _start_offsets(problem)[0][1:]
+        gaps = _start_gaps(problem)[1:]
         g = min(gaps)
         if g <= (COINCIDENT_ATOL * (1.0 + params.R)) ** 2:
             j = gaps.index(g)
@@ -210,20 +216,26 @@ def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
     active at ``t0`` and worsening (``g = 0, g' > 0`` or margin ``0``, margin' ``< 0``): no
     finite control can keep it then, since ``u`` enters only at second order."""
     prm = problem.params
-    # Offsets of the centre (entry 0) and of every neighbour from the boid at t0.
-    sq, rate, speed = _start_offsets(problem)
+    # Squared offsets of the centre (entry 0) and of every neighbour from the boid at t0;
+    # their rates only where the constraint is active.
+    sq = _start_gaps(problem)
     g0 = sq[0] - prm.D**2
-    task_lost = g0 > -TASK_ATOL and rate[0] > TANGENT_RTOL * prm.D * (
-        speed[0] + prm.D / problem.horizon)
+    task_lost = False
+    if g0 > -TASK_ATOL:
+        rate, speed = _start_rate(problem, 0)
+        task_lost = rate > TANGENT_RTOL * prm.D * (speed + prm.D / problem.horizon)
     m0, safety_lost = np.inf, False
     if len(sq) > 1:
         r2 = 4.0 * prm.R**2
         m0 = min(sq[1:]) - r2
         if m0 < SAFETY_ATOL:
             tol = TANGENT_RTOL * prm.R
-            safety_lost = any(
-                s - r2 < SAFETY_ATOL and r < -tol * (w + prm.R / problem.horizon)
-                for s, r, w in zip(sq[1:], rate[1:], speed[1:], strict=True))
+            for j in range(1, len(sq)):
+                if sq[j] - r2 < SAFETY_ATOL:
+                    rate, speed = _start_rate(problem, j)
+                    if rate < -tol * (speed + prm.R / problem.horizon):
+                        safety_lost = True
+                        break
     return g0, m0, task_lost, safety_lost
 
 

@@ -33,6 +33,7 @@ __all__ = [
     "sqnorm",
     "derivative",
     "evaluate",
+    "evaluate_list",
     "values",
     "pad_degree",
 ]
@@ -107,6 +108,11 @@ def evaluate(p: Pieces, t: float, order: int = 0) -> np.ndarray:
     Uses the piece that starts at or before ``t`` (right-continuous at breaks), the last
     piece at the final time.
     """
+    return np.array(evaluate_list(p, t, order), dtype=float)
+
+
+def evaluate_list(p: Pieces, t: float, order: int = 0) -> list[float]:
+    """:func:`evaluate` as a list of ``d`` Python floats (for callers computing on floats)."""
     breaks = p.breaks.tolist()
     k = min(max(bisect_right(breaks, t) - 1, 0), p.coeffs.shape[0] - 1)
     c = derivative(p.coeffs[k: k + 1], order)[0] if order else p.coeffs[k]
@@ -116,7 +122,7 @@ def evaluate(p: Pieces, t: float, order: int = 0) -> np.ndarray:
     out = rows[-1]
     for row in reversed(rows[:-1]):
         out = [x * tau + a for x, a in zip(out, row, strict=True)]
-    return np.array(out, dtype=float)
+    return out
 
 
 def values(p: Pieces, ts: np.ndarray, order: int = 0) -> np.ndarray:
@@ -245,19 +251,21 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
     parts = list(parts)
     single = True  # every motion is one piece covering the horizon
     starts_at = []
+    late, short = t0 + tol, tf - tol
+    m1 = 0
     for j, (b, c) in enumerate(parts):
         bl = b.tolist()
-        if bl[0] > t0 + tol:
+        if bl[0] > late:
             name = names[j] if names is not None else f"parts[{j}]"
             raise ValueError(f"{name} starts at t={bl[0]!r}, after the plan's start "
                              f"t0={t0!r}")
         starts_at.append(bl[0])
-        if bl[-1] < tf - tol:
-            parts[j] = _coast_tails(b, c, tf)
+        if bl[-1] < short:
+            parts[j] = b, c = _coast_tails(b, c, tf)
             single = False
         elif len(bl) != 2:
             single = False
-    m1 = max(c.shape[1] for _, c in parts)
+        m1 = max(m1, c.shape[1])
     if single:  # the common case of predictions: the grid is the horizon itself
         allc = np.concatenate([c if c.shape[1] == m1 else pad_degree(c, m1)
                                for _, c in parts])
@@ -358,5 +366,5 @@ def sqnorm(c: np.ndarray) -> np.ndarray:
     array, shape (..., 2m + 1)
     """
     n = c.shape[-2]
-    outer = c @ np.swapaxes(c, -1, -2)  # (..., n, n)
+    outer = c @ c.swapaxes(-1, -2)  # (..., n, n)
     return outer.reshape(c.shape[:-2] + (n * n,)) @ _sqnorm_index(n)
