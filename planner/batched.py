@@ -4,7 +4,8 @@ A flock replans many boids at the same instant, each against its own predicted c
 neighbours. :func:`plan_many` returns the same plans as calling :func:`planner.plan` once per
 boid, but batches the work that is the same for all of them:
 
-1. every boid's data is validated and cut to the horizon (one :class:`Problem` each);
+1. every boid's data is validated and cut to the horizon (one :class:`Problem` each; the
+   arguments shared by all boids are checked once);
 2. the coasting candidates of all boids are checked in one batched call (one Bernstein
    transform, one subdivision and one batch of companion-matrix roots for the whole flock,
    :func:`planner.feasibility.check_many`), in bound mode as :func:`planner.plan` does: the
@@ -30,7 +31,7 @@ from primitives.arcs import Cubic
 from . import candidates as cd
 from . import pieces as pc
 from .feasibility import check_many
-from .hybrid import _finish, _initial_state, prepare, solve_problem
+from .hybrid import _finish, _initial_state, _problem, prepare, solve_problem
 from .params import Params
 from .plans import Plan
 
@@ -78,9 +79,13 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
                              f"{pf.shape} and {vf.shape}")
         terms = [None if np.any(np.isnan(pf[i])) or np.any(np.isnan(vf[i]))
                  else (pf[i], vf[i]) for i in range(N)]
-    problems = [prepare(P0[i], V0[i], t0=t0, centre=centres[i], params=params,
-                        neighbours=nbs[i], horizon=horizon, terminal=terms[i])
-                for i in range(N)]
+    if N == 0:
+        return []
+    # What prepare checks once per call of plan is checked once for the whole batch.
+    first = prepare(P0[0], V0[0], t0=t0, centre=centres[0], params=params, neighbours=nbs[0],
+                    horizon=horizon, terminal=terms[0])
+    problems = [first] + [_problem(P0[i], V0[i], first.t0, first.tf, centres[i], nbs[i],
+                                   params, terms[i]) for i in range(1, N)]
     plans: list[Plan | None] = [None] * N
     easy = []
     for i, pr in enumerate(problems):

@@ -151,6 +151,14 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
     tf = t0 + T
     if not tf > t0:
         raise ValueError(f"horizon must be resolvable at t0={t0!r}, got horizon={T!r}")
+    return _problem(p0, v0, t0, tf, centre, neighbours, params, terminal)
+
+
+def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neighbours,
+             params: Params, terminal) -> Problem:
+    """:func:`prepare` after its checks of ``params``, ``p0``, ``v0``, ``t0`` and the
+    horizon (the rest: the predictions, the terminal state, coincident neighbours)."""
+    d = p0.shape[0]
     parts = [_raw_pieces(_trajectory(0, centre, d))]
     if isinstance(neighbours, Trajectory) or not isinstance(neighbours, Sequence | tuple):
         neighbours = tuple(neighbours) if not isinstance(neighbours, Trajectory) else (
