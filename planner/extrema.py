@@ -285,10 +285,10 @@ def grouped_max_lists(f: np.ndarray, h: np.ndarray, bounds: list, floors: list,
     values, taus, rows : lists, length g
     """
     b = bernstein(f, h, scale)
-    e0a, e1a = b[:, 0], b[:, -1]
+    q = b.shape[1]
     ub = b.max(axis=1).tolist()
-    em = np.maximum(e0a, e1a).tolist()
-    e0, e1 = e0a.tolist(), e1a.tolist()
+    ends = (b[:, ::q - 1] if q > 1 else b[:, [0, 0]]).tolist()  # end values per row
+    em = [e0 if e0 >= e1 else e1 for e0, e1 in ends]
     if hl is None:
         hl = h.tolist()
     ng = len(bounds) - 1
@@ -315,7 +315,7 @@ def grouped_max_lists(f: np.ndarray, h: np.ndarray, bounds: list, floors: list,
             out_t.append(np.nan)
         else:
             out_v.append(v)
-            out_t.append(taus[r] if r in taus else (0.0 if e0[r] >= e1[r] else hl[r]))
+            out_t.append(taus[r] if r in taus else (0.0 if ends[r][0] >= ends[r][1] else hl[r]))
         out_r.append(r)
     return out_v, out_t, out_r
 

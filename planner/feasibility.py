@@ -193,10 +193,11 @@ class _Layout:
 
     The groups are, in order, the task (its rows on the grid, or those from ``task_from``),
     safety (neighbour ``j``'s rows on the grid are ``j*G .. j*G + G - 1``), speed and
-    control, the last three only when asked. ``sign`` and ``offset`` turn the squared
-    distances ``|p - c|^2, |p - p_j|^2`` (shape ``(1 + J, G, q)``) into the task and
-    safety rows in place: ``g = |p - c|^2 - D^2`` and ``4R^2 - |p - p_j|^2``. Shared
-    between checks (:func:`_layout` is cached): its arrays are read-only.
+    control, the last three only when asked. ``sign`` and ``offsets(q)`` (``offset`` in the
+    constant coefficient) turn the squared distances ``|p - c|^2, |p - p_j|^2`` (shape
+    ``(1 + J, G, q)``) into the task and safety rows in place: ``g = |p - c|^2 - D^2`` and
+    ``4R^2 - |p - p_j|^2``. Shared between checks (:func:`_layout` is cached): its arrays
+    are read-only.
     """
 
     names: tuple
@@ -209,7 +210,7 @@ class _Layout:
     hl: list
     sign: np.ndarray
     offset: np.ndarray
-    scales: dict = field(default_factory=dict)
+    scales: dict = field(default_factory=dict)  # scale(q) at q, offsets(q) at -q
 
     def scale(self, q: int) -> np.ndarray:
         """``h[:, None] ** arange(q)`` for :func:`extrema.bernstein` (kept per ``q``)."""
@@ -218,6 +219,16 @@ class _Layout:
             out = extrema.powers(self.h, q)
             out.setflags(write=False)
             self.scales[q] = out
+        return out
+
+    def offsets(self, q: int) -> np.ndarray:
+        """``offset`` as the constant coefficient of ``q``, shape ``(1 + J, 1, q)``."""
+        out = self.scales.get(-q)
+        if out is None:
+            out = np.zeros(self.offset.shape + (q,))
+            out[..., 0] = self.offset
+            out.setflags(write=False)
+            self.scales[-q] = out
         return out
 
 
@@ -307,7 +318,7 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
     # |p - c|^2 and every |p - p_j|^2 in one go, then g and 4R^2 - |p - p_j|^2 in place.
     sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
     sq *= lay.sign
-    sq[..., 0] += lay.offset
+    sq += lay.offsets(sq.shape[2])
     g = sq[0]
     if task_rows is None:
         blocks = [sq.reshape(-1, sq.shape[2])]

@@ -70,27 +70,24 @@ class _Names:
         return _name(j)
 
 
-def _trajectory(j: int, traj, d: int | None) -> Trajectory:
-    """Check part ``j`` (:func:`_name`) of a problem: a polynomial Trajectory of dimension
-    ``d``."""
+def _part(j: int, traj, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """Check part ``j`` (:func:`_name`) of a problem, a polynomial Trajectory of dimension
+    ``d``, and return its pieces ``(breaks, coeffs)``: ``traj.polynomial_pieces()``, read
+    straight from the arcs when they are single polynomial pieces (cubics, coasts: the
+    common case of a prediction)."""
     if not isinstance(traj, Trajectory):
         raise TypeError(f"{_name(j)} must be a primitives.Trajectory, got "
                         f"{type(traj).__name__}")
     arcs = traj.arcs
-    simple = len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE  # one polynomial piece
-    if d is not None and (arcs[0].coeffs.shape[1] if simple else traj.dim) != d:
+    if len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE:  # one polynomial piece
+        c = arcs[0].coeffs
+        if c.shape[1] != d:
+            raise ValueError(f"{_name(j)} must have dimension {d}, got {traj.dim}")
+        return traj.breaks, c[None]
+    if traj.dim != d:
         raise ValueError(f"{_name(j)} must have dimension {d}, got {traj.dim}")
-    if not simple and not traj.is_polynomial:
+    if not traj.is_polynomial:
         raise ValueError(f"{_name(j)} must be polynomial in time, got arc kinds {traj.kinds}")
-    return traj
-
-
-def _raw_pieces(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-    """``traj.polynomial_pieces()``, read straight from the arcs when they are single
-    polynomial pieces (cubics, coasts: the common case of a prediction)."""
-    arcs = traj.arcs
-    if len(arcs) == 1 and type(arcs[0]) in _SINGLE_PIECE:
-        return traj.breaks, arcs[0].coeffs[None]
     if all(type(a) in _SINGLE_PIECE for a in arcs):
         m1 = max(a.coeffs.shape[0] for a in arcs)
         coeffs = np.zeros((len(arcs), m1, arcs[0].coeffs.shape[1]))
@@ -106,12 +103,10 @@ def _start_gaps(problem: Problem) -> list[float]:
     floats, kept in ``problem.memo``."""
     out = problem.memo.get("gaps")
     if out is None:
-        p0 = problem.p0.tolist()
         out = []
-        for x in problem.refs[:, 0, 0].tolist():
+        for row in (problem.refs[:, 0, 0] - problem.p0).tolist():
             s = 0.0
-            for xa, pa in zip(x, p0, strict=True):
-                dd = xa - pa
+            for dd in row:
                 s += dd * dd
             out.append(s)
         problem.memo["gaps"] = out
@@ -159,12 +154,12 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     """:func:`prepare` after its checks of ``params``, ``p0``, ``v0``, ``t0`` and the
     horizon (the rest: the predictions, the terminal state, coincident neighbours)."""
     d = p0.shape[0]
-    parts = [_raw_pieces(_trajectory(0, centre, d))]
+    parts = [_part(0, centre, d)]
     if isinstance(neighbours, Trajectory) or not isinstance(neighbours, Sequence | tuple):
         neighbours = tuple(neighbours) if not isinstance(neighbours, Trajectory) else (
             neighbours,)
     for j, traj in enumerate(neighbours, 1):
-        parts.append(_raw_pieces(_trajectory(j, traj, d)))
+        parts.append(_part(j, traj, d))
     term = None
     if terminal is not None:
         if not isinstance(terminal, Sequence | tuple | np.ndarray) or len(terminal) != 2:
@@ -276,8 +271,9 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
             return False
         if chk is None:
             chk = check(problem, cand.pieces, exact=False)
-        (feasible if chk.feasible else rejected).append((cand, chk))
-        return chk.feasible
+        ok = chk.feasible
+        (feasible if ok else rejected).append((cand, chk))
+        return ok
 
     if problem.terminal is None:
         base = cd.coast(problem)
