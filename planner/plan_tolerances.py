@@ -24,6 +24,7 @@ __all__ = [
     "DUAL_MAX_ITER",
     "DUAL_MAX_EVALS",
     "DUAL_STALL",
+    "DUAL_STEP_GROWTH",
     "ENERGY_CAP",
     "MIN_TOUCH_DELAY",
     "TANGENT_RTOL",
@@ -78,7 +79,12 @@ DUAL_MAX_EVALS: int = 80
 
 #: A dual solve whose projected gradient has not halved over this many iterations has
 #: stalled (points that cannot all be met, or a nearly singular problem) and stops.
-DUAL_STALL: int = 8
+DUAL_STALL: int = 4
+
+#: The line search of a dual step starts where no multiplier grows by more than this
+#: factor times the larger of its value and the mean positive multiplier (a nearly
+#: singular Hessian otherwise asks for steps orders of magnitude too long).
+DUAL_STEP_GROWTH: float = 4.0
 
 #: A finite problem needing more energy than ``ENERGY_CAP`` times the problem's energy
 #: scale ``(D + |v0 - c'(t0)| T)^2 / T^3`` (what it takes to move by the circle's radius plus

@@ -49,6 +49,7 @@ from .plan_tolerances import (
     DUAL_MAX_EVALS,
     DUAL_MAX_ITER,
     DUAL_STALL,
+    DUAL_STEP_GROWTH,
     ENERGY_CAP,
     GRAM_RIDGE,
 )
@@ -196,37 +197,74 @@ def _inv(A: np.ndarray) -> np.ndarray:
         return np.linalg.pinv(A)
 
 
-def _primal(G, rows: Rows, mu, nu):
-    """Saddle-point solve for the weights given the multipliers; returns (lam, S)."""
-    n = G.shape[0]
-    Cb = rows.C_ball
-    A = G + (Cb.T * mu) @ Cb
-    A[np.diag_indices(n)] += GRAM_RIDGE * float(np.max(np.abs(np.diag(A))))
-    rhs = (Cb.T * mu) @ rows.w_ball
-    if rows.C_half.shape[0]:
-        rhs = rhs + rows.C_half.T @ (nu[:, None] * rows.n_half)
-    me = rows.C_eq.shape[0]
-    if me:
-        K = np.zeros((n + me, n + me))
-        K[:n, :n] = A
-        K[:n, n:] = rows.C_eq.T
-        K[n:, :n] = rows.C_eq
-        Kinv = _inv(K)
-        sol = Kinv @ np.concatenate([rhs, rows.w_eq])
-        return sol[:n], Kinv[:n, :n]
-    S = _inv(A)
-    return S @ rhs, S
+class _Dual:
+    """The dual function of one solve, with what does not depend on the multipliers
+    computed once: the stacked inequality rows ``C (m, n)`` and offsets ``w (m, d)``, the
+    squared radii, the diagonal of ``Gamma``.
 
+    :meth:`__call__` minimises the Lagrangian for given multipliers: the weights solve
+    ``A lam = C_b^T M w_b + C_h^T (nu n_h)``, ``A = Gamma + C_b^T M C_b`` (with a fixed
+    terminal state, the saddle-point system with its equality rows). :meth:`curvature`
+    gives ``C S C^T`` for the Newton step, ``S`` the (projected) inverse of ``A`` that
+    :meth:`primal` returns.
+    """
 
-def _dual(G, rows: Rows, mu, nu):
-    lam, S = _primal(G, rows, mu, nu)
-    zb = rows.C_ball @ lam - rows.w_ball
-    zh = rows.C_half @ lam - rows.w_half
-    gb = 0.5 * (np.sum(zb * zb, axis=1) - rows.r_ball**2)
-    gh = rows.b_half - np.sum(rows.n_half * zh, axis=1)
-    energy = 0.5 * float(np.sum(lam * (G @ lam)))
-    q = energy + float(mu @ gb) + float(nu @ gh)
-    return q, lam, S, zb, gb, gh, energy
+    __slots__ = ("G", "rows", "mb", "n", "CI", "W", "rb2", "dG", "Cb2", "eq", "rhs_eq")
+
+    def __init__(self, G: np.ndarray, rows: Rows):
+        self.G = G
+        self.rows = rows
+        self.mb = rows.C_ball.shape[0]
+        self.n = G.shape[0]
+        self.CI = np.concatenate([rows.C_ball, rows.C_half])
+        self.W = np.concatenate([rows.w_ball, rows.w_half])
+        self.rb2 = rows.r_ball ** 2
+        self.dG = np.diag(G).copy()
+        self.Cb2 = rows.C_ball * rows.C_ball
+        self.eq = rows.C_eq.shape[0] > 0
+        self.rhs_eq = rows.w_eq
+
+    def _system(self, mu: np.ndarray, nu: np.ndarray):
+        rows = self.rows
+        CbTm = rows.C_ball.T * mu
+        A = self.G + CbTm @ rows.C_ball
+        A.flat[:: self.n + 1] += GRAM_RIDGE * float(np.max(self.dG + self.Cb2.T @ mu))
+        rhs = CbTm @ rows.w_ball
+        if nu.shape[0]:
+            rhs = rhs + rows.C_half.T @ (nu[:, None] * rows.n_half)
+        return A, rhs
+
+    def primal(self, mu: np.ndarray, nu: np.ndarray):
+        """``(lam, S)``: the weights and the (projected) inverse of the system."""
+        A, rhs = self._system(mu, nu)
+        n = self.n
+        if self.eq:
+            me = self.rows.C_eq.shape[0]
+            K = np.zeros((n + me, n + me))
+            K[:n, :n] = A
+            K[:n, n:] = self.rows.C_eq.T
+            K[n:, :n] = self.rows.C_eq
+            Kinv = _inv(K)
+            sol = Kinv @ np.concatenate([rhs, self.rhs_eq])
+            return sol[:n], Kinv[:n, :n]
+        S = _inv(A)
+        return S @ rhs, S
+
+    def curvature(self, S: np.ndarray) -> np.ndarray:
+        """``C S C^T`` (m, m) for the inverse ``S`` that :meth:`primal` returns."""
+        return self.CI @ S @ self.CI.T
+
+    def __call__(self, mu: np.ndarray, nu: np.ndarray):
+        """``(q, lam, S, zb, gb, gh, energy)`` at the multipliers."""
+        lam, S = self.primal(mu, nu)
+        Z = self.CI @ lam - self.W
+        mb = self.mb
+        zb, zh = Z[:mb], Z[mb:]
+        gb = 0.5 * (np.einsum("ij,ij->i", zb, zb) - self.rb2)
+        gh = self.rows.b_half - np.einsum("ij,ij->i", self.rows.n_half, zh)
+        energy = 0.5 * float(np.einsum("ij,ij->", lam, self.G @ lam))
+        q = energy + float(mu @ gb) + float(nu @ gh)
+        return q, lam, S, zb, gb, gh, energy
 
 
 def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
@@ -259,13 +297,13 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
         return _single_ball(G, rows, energy_scale)
     mu = np.zeros(mb) if mu0 is None else np.maximum(np.asarray(mu0, float), 0.0)
     nu = np.zeros(mh) if nu0 is None else np.maximum(np.asarray(nu0, float), 0.0)
-    q, lam, S, zb, gb, gh, energy = _dual(G, rows, mu, nu)
+    dual = _Dual(G, rows)
+    q, lam, S, zb, gb, gh, energy = dual(mu, nu)
     m = mb + mh
     if m == 0:
         return Solution(lam, mu, nu, energy, True, False)
     tol = DUAL_GRAD_RTOL * np.concatenate([rows.r_ball**2, np.abs(rows.b_half)]) + 1e-300
     cap = ENERGY_CAP * energy_scale
-    CI = np.concatenate([rows.C_ball, rows.C_half])
     nhalf = -rows.n_half
     converged = False
     x = np.concatenate([mu, nu])
@@ -285,7 +323,7 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
             break  # stalled (typically points that cannot all be met): not converged
         free = ~at_bound
         zeta = np.concatenate([zb, nhalf])
-        H = -((CI @ S @ CI.T) * (zeta @ zeta.T))
+        H = -(dual.curvature(S) * (zeta @ zeta.T))
         step, decrement = _newton_step(H, proj, free)
         if decrement <= 1e-15 * (1.0 + abs(q)):
             converged = bool(np.all(np.abs(proj) <= 1e6 * tol))
@@ -307,10 +345,14 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
                 step = np.where(at_bound, 0.0, proj / dg)
             if not decrement > 0.0 and attempt < 2:
                 continue
-            t = 1.0
+            # A nearly singular Hessian (two constraints almost dependent) can ask for a
+            # step many orders of magnitude beyond the multipliers; start the line search
+            # where no multiplier grows by more than DUAL_STEP_GROWTH times the larger of
+            # its value and the mean of the positive ones.
+            t = _step_cap(x, step)
             for _ in range(10 if attempt < 2 else 40):
                 xn = np.maximum(x + t * step, 0.0)
-                trial = _dual(G, rows, xn[:mb], xn[mb:])
+                trial = dual(xn[:mb], xn[mb:])
                 evals += 1
                 if trial[0] >= q + 1e-4 * float(proj @ (xn - x)) - 1e-14 * (1.0 + abs(q)):
                     res = trial
@@ -329,17 +371,32 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
     return Solution(lam, x[:mb], x[mb:], energy, converged, q > cap)
 
 
+def _step_cap(x: np.ndarray, step: np.ndarray) -> float:
+    """The largest ``t <= 1`` with ``|t step_i| <= DUAL_STEP_GROWTH max(x_i, xbar)``."""
+    pos = x[x > 0.0]
+    if pos.shape[0] == 0:
+        return 1.0
+    room = DUAL_STEP_GROWTH * np.maximum(x, float(np.mean(pos)))
+    worst = float(np.max(np.abs(step) / room))
+    return 1.0 if worst <= 1.0 else 1.0 / worst
+
+
 def _newton_step(H: np.ndarray, proj: np.ndarray, free: np.ndarray):
     """Newton ascent step of the dual on the ``free`` multipliers and its decrement."""
-    Hf = H[np.ix_(free, free)]
-    dg = np.abs(np.diag(Hf))
-    Hf = Hf - np.diag(1e-13 * dg + 1e-300)
-    step = np.zeros(proj.shape[0])
+    every = bool(free.all())
+    Hf = H.copy() if every else H[np.ix_(free, free)]
+    diag = Hf.flat[:: Hf.shape[0] + 1]
+    Hf.flat[:: Hf.shape[0] + 1] = diag - (1e-13 * np.abs(diag) + 1e-300)
+    pf = proj if every else proj[free]
     try:
-        step[free] = -np.linalg.solve(Hf, proj[free])
+        sf = -np.linalg.solve(Hf, pf)
     except np.linalg.LinAlgError:
-        step[free] = proj[free]
-    return step, float(proj[free] @ step[free])
+        sf = pf
+    if every:
+        return sf, float(pf @ sf)
+    step = np.zeros(proj.shape[0])
+    step[free] = sf
+    return step, float(pf @ sf)
 
 
 def _single_ball(G: np.ndarray, rows: Rows, energy_scale: float) -> Solution:

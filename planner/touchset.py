@@ -269,6 +269,16 @@ def _warm_dict(s: _Solved) -> dict:
     return {_point_key(p): m for p, m in zip(s.points, _multipliers(s), strict=True)}
 
 
+def _carried(warm: dict, old: Point, new: Point) -> dict:
+    """``warm`` with the multiplier of point ``old`` carried over to ``new`` (the same
+    point moved in time: its multiplier changes little, and starting it at zero costs the
+    dual solve several Newton steps)."""
+    m = warm.get(_point_key(old))
+    if m is None:
+        return warm
+    return {**warm, _point_key(new): m}
+
+
 def _warm_vectors(points, warm: dict | None):
     if not warm:
         return None, None
@@ -399,7 +409,7 @@ def _refine(problem: Problem, pieces: pc.Pieces, points, k: int, t_star: float, 
 
     def phi(t):
         pts = _moved(problem, pieces, points, k, t)
-        s = _solve(problem, pts, warm)
+        s = _solve(problem, pts, _carried(warm, points[k], pts[k]))
         if s.sol is not None and (s.sol.infeasible or _multipliers(s)[k] <= 0.0):
             return np.nan, pts
         return _residual(problem, s, pts[k]), pts
@@ -721,6 +731,7 @@ def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, u
                 moved = _refine(problem, pieces, points, k, t, warm, bounds,
                                 _residual(problem, s, points[k]))
                 if abs(moved[k].time - points[k].time) > REFINE_TIME_RTOL * problem.horizon:
+                    warm = _carried(warm, points[k], moved[k])
                     points = moved
                     continue
                 # No progress: the violation is not this point's tangency; add a point.
