@@ -8,7 +8,8 @@ neighbours are at least ``2R`` away. Reported, all measured in this one run:
   and by the structure of the winning plan;
 * the oracle (:mod:`verification.oracle`, one grid, neighbours included, same constraints) on
   a subset of the same cases, and the per-case ratio oracle time / planner time;
-* :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid;
+* :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid,
+  and on the coast and terminal-touch cases alone;
 * a reference timing of a tiny NumPy operation and the load average, because absolute times
   on a shared machine say little on their own.
 
@@ -117,6 +118,18 @@ def main(argv=None) -> int:
     t_single = time.perf_counter() - t
     same = all(abs(a.energy - b.energy) <= 1e-9 * (1 + b.energy)
                for a, b in zip(many, plans, strict=True))
+    # The same on the boids whose plan is a coast or a terminal touch (the batched stage).
+    easy = [c for c, s in zip(cases, structs, strict=True) if s in ("coast", "terminal-touch")]
+    t = time.perf_counter()
+    if easy:
+        plan_many(np.array([x[0] for x in easy]), np.array([x[1] for x in easy]), t0=0.0,
+                  centres=[x[2] for x in easy], params=params,
+                  neighbours=[x[3] for x in easy])
+    t_many_easy = time.perf_counter() - t
+    t = time.perf_counter()
+    for p0, v0, c, nb in easy:
+        plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
+    t_single_easy = time.perf_counter() - t
 
     print("# Hybrid planner timing\n")
     load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3
@@ -143,6 +156,10 @@ def main(argv=None) -> int:
           f"smallest {rc.min():.0f}x")
     print(f"\nplan_many on {len(cases)} boids: {t_many * 1e3:.1f} ms; {len(cases)} plan calls: "
           f"{t_single * 1e3:.1f} ms; speed-up {t_single / t_many:.2f}x; same plans: {same}")
+    if easy:
+        print(f"plan_many on the {len(easy)} coast and terminal-touch boids: "
+              f"{t_many_easy * 1e3:.1f} ms; {len(easy)} plan calls: {t_single_easy * 1e3:.1f} ms; "
+              f"speed-up {t_single_easy / t_many_easy:.2f}x")
     return 0
 
 

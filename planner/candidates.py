@@ -18,6 +18,7 @@ exactly (:func:`planner.feasibility.check`) and keeps the cheapest feasible one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cache
 
@@ -97,7 +98,7 @@ def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candid
     :func:`coast_end_offset` when the caller has it."""
     T = problem.horizon
     W = coast_end_offset(problem) if offset is None else offset
-    Wn = float(np.sqrt(W @ W))
+    Wn = math.sqrt(float(W @ W))
     D = problem.params.D
     if Wn <= D or Wn == 0.0:
         return None

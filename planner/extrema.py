@@ -333,8 +333,9 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
     cand = [r for rs in over for r in rs]
     if not cand:
         return
-    sl = dict(zip(cand, [1e-13 * (1.0 + max(map(abs, row))) for row in b[cand].tolist()],
-                  strict=True))
+    sub = b[cand] if len(cand) > 1 else b[cand[0]:cand[0] + 1]
+    sl = {r: 1e-13 * (1.0 + max(map(abs, row)))
+          for r, row in zip(cand, sub.tolist(), strict=True)}
     rows: list[int] = []
     gid: list[int] = []
     for k in range(ng):
@@ -355,8 +356,8 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
         return
     # Halving settles most rows that only touch their level at an end, or stay below it,
     # without roots.
-    settled, bnd = _subdivided_bounds(b[rows], [level[k] for k in gid],
-                                      [sl[r] for r in rows])
+    settled, bnd = _subdivided_bounds(sub if len(rows) == len(cand) else b[rows],
+                                      [level[k] for k in gid], [sl[r] for r in rows])
     open_rows = []
     for r, k, done, bd in zip(rows, gid, settled, bnd, strict=True):
         if not done:
