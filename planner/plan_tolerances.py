@@ -40,6 +40,7 @@ __all__ = [
     "CONTROL_KNOTS",
     "TANGENT_RESIDUAL_RTOL",
     "GRAM_RIDGE",
+    "GRAM_CACHE",
     "COINCIDENT_ATOL",
     "MAX_SIDE_FLIPS",
 ]
@@ -143,6 +144,10 @@ TANGENT_RESIDUAL_RTOL: float = 1e-7
 #: Relative ridge added to the diagonal of ``Gamma + C^T M C`` (touch points very close in
 #: time make the Gram matrix nearly singular).
 GRAM_RIDGE: float = 1e-13
+
+#: Gram matrices of touch-point sets kept for reuse (a replan solves the same set several
+#: times: about 40 % of the solves on replayed flock calls).
+GRAM_CACHE: int = 1024
 
 #: Two boids closer than this (m) at ``t0`` are coincident: the input is rejected.
 COINCIDENT_ATOL: float = 1e-12

@@ -91,9 +91,13 @@ def recovery(problem: Problem, t_r: float, *, normals: dict | None = None,
     return _recovery(problem, t_r, normals, search)[0]
 
 
-def _recovery(problem: Problem, t_r: float, normals, search: bool):
-    """:func:`recovery` and the pass sides its plan was built with."""
+def _recovery(problem: Problem, t_r: float, normals, search: bool, seed=()):
+    """:func:`recovery` and the pass sides its plan was built with; ``seed`` are points
+    to start the exchange iteration from (the active points of a plan for a nearby
+    recovery time: task points before ``t_r`` are dropped)."""
     initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
+    initial = initial + tuple(p for p in seed if p.kind != "terminal" and
+                              (p.kind != "task" or p.time >= t_r))
     ts, sides = plan_with_sides(problem, initial, task_from=t_r, normals=normals or None,
                                 search=search)
     if not ts.feasible:
@@ -199,11 +203,17 @@ def plan_slack(problem: Problem) -> tuple[cd.Candidate, Check, float] | None:
     results: dict[float, tuple] = {}
     sides: dict = {}
 
+    seeds: dict[float, tuple] = {}  # active points of the feasible plans, by fraction
+
     def cost_at(frac: float, search: bool = False) -> float:
         nonlocal sides
         frac = float(np.clip(frac, MIN_TOUCH_DELAY / T, 1.0))
         if frac not in results or search:
-            r, used, _ = _recovery(problem, t0 + frac * T, sides, search)
+            near = min(seeds, key=lambda f: abs(f - frac), default=None)
+            r, used, ts = _recovery(problem, t0 + frac * T, sides, search,
+                                    seeds[near] if near is not None else ())
+            if r is not None:
+                seeds[frac] = ts.points
             if search and r is not None:
                 sides = used
             if frac not in results or _total(r) < _total(results[frac]):

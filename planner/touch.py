@@ -36,7 +36,7 @@ solution that turns out feasible for all ``t`` is the global optimum.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -51,6 +51,7 @@ from .plan_tolerances import (
     DUAL_STALL,
     DUAL_STEP_GROWTH,
     ENERGY_CAP,
+    GRAM_CACHE,
     GRAM_RIDGE,
 )
 
@@ -119,9 +120,23 @@ def responses(obs_kind: np.ndarray, obs_tau: np.ndarray, f: Functionals) -> np.n
 
 
 def gram(f: Functionals) -> np.ndarray:
-    """Gram matrix ``Gamma (n, n)`` of the representers (symmetric positive definite)."""
+    """Gram matrix ``Gamma (n, n)`` of the representers (symmetric positive definite).
+
+    Read-only and cached by the functionals: the exchange iteration solves the same point
+    set again and again (a moved point returning, the radius shrunk, the sides flipped).
+    """
+    kind = np.ascontiguousarray(f.kind, dtype=np.int64)
+    tau = np.ascontiguousarray(f.tau, dtype=float)
+    return _gram(kind.tobytes(), tau.tobytes())
+
+
+@lru_cache(maxsize=GRAM_CACHE)
+def _gram(kind: bytes, tau: bytes) -> np.ndarray:
+    f = Functionals(np.frombuffer(kind, dtype=np.int64), np.frombuffer(tau, dtype=float))
     G = responses(f.kind, f.tau, f)
-    return 0.5 * (G + G.T)
+    G = 0.5 * (G + G.T)
+    G.setflags(write=False)
+    return G
 
 
 def control_rows(taus: np.ndarray, left: np.ndarray, f: Functionals) -> np.ndarray:
