@@ -110,13 +110,24 @@ def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candid
 
 
 def boundary_bvp(problem: Problem) -> Candidate:
-    """The two-point cubic to the fixed terminal state (the optimum without constraints)."""
-    pf, vf = problem.terminal
-    T = problem.horizon
-    a, b = kernels.cubic_bvp()(T, pf - problem.p0 - problem.v0 * T, vf - problem.v0)
-    arc = Cubic._from_state(problem.t0, problem.tf, problem.p0, problem.v0,
-                            np.asarray(b, float), np.asarray(a, float))
-    return Candidate("cubic", (arc,), _cubic_pieces(arc), arc.energy(), True)
+    """The unconstrained optimum to the fixed terminal condition: the two-point cubic to a
+    terminal state, or the constant control to a terminal velocity with the position free
+    (:func:`primitives.symbolic.free_position_fixed_velocity`)."""
+    arc = _to_terminal(problem.t0, problem.tf, problem.p0, problem.v0, problem.terminal)
+    name = "cubic" if problem.terminal[0] is not None else "constant-control"
+    return Candidate(name, (arc,), _cubic_pieces(arc), arc.energy(), True)
+
+
+def _to_terminal(t0: float, tf: float, p0, v0, terminal) -> Cubic:
+    """The unconstrained arc from ``(p0, v0)`` at ``t0`` to ``terminal`` at ``tf``."""
+    pf, vf = terminal
+    T = tf - t0
+    if pf is None:
+        a, b = kernels.free_position_fixed_velocity()(T, vf - v0)
+    else:
+        a, b = kernels.cubic_bvp()(T, pf - p0 - v0 * T, vf - v0)
+    z = np.zeros_like(np.asarray(v0, float))
+    return Cubic._from_state(t0, tf, p0, v0, z + np.asarray(b, float), z + np.asarray(a, float))
 
 
 def _ref_trajectory(p: pc.Pieces) -> Trajectory:
@@ -161,18 +172,14 @@ def tracking(problem: Problem, *, safety_with: int | None = None,
                 arcs = (cubic, trk)
             out.append(_candidate(problem, f"cubic>{label}", arcs, safety_with))
             continue
-        # Fixed terminal state: leave the tracking arc at t2 with a two-point cubic.
-        pf, vf = problem.terminal
+        # Fixed terminal condition: leave the tracking arc at t2 with its unconstrained arc.
         for t2 in np.linspace(t1, problem.tf, max_exit_times + 2)[1:-1]:
             if t2 - t1 <= tol or problem.tf - t2 <= tol:
                 continue
             trk = cls._make(t1, t2, ref.restrict(t1, t2), entry.offset)
             p2 = pc.evaluate(ref_pieces, t2) + entry.offset
             v2 = pc.evaluate(ref_pieces, t2, 1)
-            Te = problem.tf - t2
-            a, b = kernels.cubic_bvp()(Te, pf - p2 - v2 * Te, vf - v2)
-            last = Cubic._from_state(t2, problem.tf, p2, v2, np.asarray(b, float),
-                                     np.asarray(a, float))
+            last = _to_terminal(t2, problem.tf, p2, v2, problem.terminal)
             out.append(_candidate(problem, f"cubic>{label}>cubic", (cubic, trk, last),
                                   safety_with))
     return out

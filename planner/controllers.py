@@ -18,7 +18,9 @@ import numpy as np
 
 from primitives.trajectory import Trajectory
 
-from .hybrid import plan
+from . import pieces as pc
+from .flock_config import TERMINALS
+from .hybrid import plan, prepare, solve_problem
 
 __all__ = ["PlanLike", "PlanningController", "ReactiveController", "HybridPlanner"]
 
@@ -62,10 +64,34 @@ class HybridPlanner:
     Parameters
     ----------
     params : planner.params.Params
+    terminal : {"free", "centre-velocity"}
+        ``"free"``: the paper's Problem 1 (free terminal state). ``"centre-velocity"``:
+        plan to end at the predicted centre's velocity, ``terminal = (None, c'(t0 + T))``
+        (terminal position free): a boid then matches, at the end of every plan, the mean
+        velocity it predicts for its neighbours, a consensus step Problem 1 lacks. When
+        that problem has no hard-feasible plan (status other than ``"optimal"``), the
+        plan of Problem 1 is returned instead, so safety and the slack behave as in
+        Problem 1.
     """
 
     params: Any
+    terminal: str = "free"
+
+    def __post_init__(self) -> None:
+        if self.terminal not in TERMINALS:
+            raise ValueError(f"terminal must be one of {', '.join(map(repr, TERMINALS))}, "
+                             f"got {self.terminal!r}")
 
     def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+        neighbours = tuple(neighbours)
+        if self.terminal == "centre-velocity":
+            problem = prepare(p0, v0, t0=t0, centre=centre, params=self.params,
+                              neighbours=neighbours, horizon=horizon)
+            vf = pc.evaluate(problem.centre, problem.tf, 1)
+            out = plan(p0, v0, t0=t0, centre=centre, params=self.params,
+                       neighbours=neighbours, horizon=horizon, terminal=(None, vf))
+            if out.status == "optimal":
+                return out
+            return solve_problem(problem)
         return plan(p0, v0, t0=t0, centre=centre, params=self.params,
-                    neighbours=tuple(neighbours), horizon=horizon)
+                    neighbours=neighbours, horizon=horizon)

@@ -536,7 +536,7 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
     if not isinstance(config, FlockConfig):
         raise TypeError(f"config must be a FlockConfig, got {type(config).__name__}")
     if controller is None:
-        controller = HybridPlanner(config.params())
+        controller = HybridPlanner(config.params(), terminal=config.terminal)
     if isinstance(controller, PlanningController):
         runner = _run_planning
     elif isinstance(controller, ReactiveController):

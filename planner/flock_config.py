@@ -24,6 +24,7 @@ __all__ = [
     "POLICIES",
     "ORDERS",
     "TOPOLOGIES",
+    "TERMINALS",
     "SAMPLES_PER_REPLAN",
     "GRID_SPACING",
     "GRID_JITTER",
@@ -38,6 +39,9 @@ __all__ = [
 POLICIES: tuple[str, ...] = ("event", "periodic")
 ORDERS: tuple[str, ...] = ("sequential", "asynchronous")
 TOPOLOGIES: tuple[str, ...] = ("knn", "fixed")
+#: Terminal conditions of the boids' plans: the paper's free terminal state, or the
+#: predicted centre's velocity at the horizon's end with the position free.
+TERMINALS: tuple[str, ...] = ("free", "centre-velocity")
 
 #: Default sample (and sensing, and zero-order-hold) step: ``replan_period / SAMPLES_PER_REPLAN``.
 SAMPLES_PER_REPLAN: int = 4
@@ -91,6 +95,12 @@ class FlockConfig:
     policy : {"event", "periodic"}
     order : {"sequential", "asynchronous"}
     topology : {"knn", "fixed"}
+    terminal : {"free", "centre-velocity"}
+        ``"free"``: Problem 1 as in the paper (free terminal state). ``"centre-velocity"``:
+        every plan ends with the velocity the boid predicts for its neighbourhood centre,
+        ``v_i(t0 + T) = c_i'(t0 + T)``, the terminal position free; when that problem has no
+        hard-feasible plan the boid plans Problem 1 instead (see
+        :class:`planner.controllers.HybridPlanner`).
     duration : float
         Simulated time (s).
     dt : float or None
@@ -124,6 +134,7 @@ class FlockConfig:
     policy: str = "event"
     order: str = "sequential"
     topology: str = "knn"
+    terminal: str = "free"
     duration: float = 10.0
     dt: float | None = None
     seed: int = 0
@@ -153,6 +164,7 @@ class FlockConfig:
         set_(self, "policy", _choice("policy", self.policy, POLICIES))
         set_(self, "order", _choice("order", self.order, ORDERS))
         set_(self, "topology", _choice("topology", self.topology, TOPOLOGIES))
+        set_(self, "terminal", _choice("terminal", self.terminal, TERMINALS))
         set_(self, "seed", integer_at_least("seed", self.seed, 0))
         set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))
         set_(self, "speed_spread", _spread("speed_spread", self.speed_spread, INITIAL_SPEED))

@@ -7,7 +7,8 @@ the horizon). It builds candidate arc structures from the primitives, checks eac
 over the whole horizon against every constraint (polynomial roots, never sampling) and
 returns the cheapest feasible one as a :class:`~planner.plans.Plan`:
 
-1. coasting (free terminal state) or the two-point cubic (fixed terminal state);
+1. coasting (free terminal state), the two-point cubic (fixed terminal state) or the
+   constant control to a fixed terminal velocity (free terminal position);
 2. the terminal touch (the horizon ends before a junction);
 3. the touch-set plan (:mod:`planner.touchset`): interior touch points of the task circle,
    chained, tangency ``g = g' = 0`` at each, control continuous; the speed limit as touch
@@ -47,7 +48,7 @@ from .plan_tolerances import (
     TASK_ATOL,
 )
 from .plans import Plan
-from .touchset import Point, plan_touch_set
+from .touchset import Point, plan_touch_set, terminal_points
 
 __all__ = ["plan", "prepare", "solve_problem"]
 
@@ -164,7 +165,8 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     if terminal is not None:
         if not isinstance(terminal, Sequence | tuple | np.ndarray) or len(terminal) != 2:
             raise ValueError(f"terminal must be a pair (p_f, v_f), got {terminal!r}")
-        term = (finite_array("terminal[0]", terminal[0], shape=(d,)),
+        term = (None if terminal[0] is None else
+                finite_array("terminal[0]", terminal[0], shape=(d,)),
                 finite_array("terminal[1]", terminal[1], shape=(d,)))
     problem = Problem.build(t0, tf, p0, v0, parts, params, term, _Names())
     if len(parts) > 1:
@@ -195,7 +197,8 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
     horizon : float, optional
         ``tf - t0`` (default ``params.horizon``).
     terminal : (p_f, v_f), optional
-        Fixed terminal state at ``tf``; ``None`` is the paper's free terminal state.
+        Fixed terminal state at ``tf``; ``None`` is the paper's free terminal state;
+        ``(None, v_f)`` fixes the terminal velocity alone (the terminal position free).
 
     Returns
     -------
@@ -295,7 +298,7 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
     else:
         if consider(cd.boundary_bvp(problem)):
             return feasible, rejected
-        initial = (Point("terminal", problem.tf),)
+        initial = terminal_points(problem)
     ts = plan_touch_set(problem, initial)
     tsc = _touch_candidate(problem, ts)
     consider(tsc, ts.check)

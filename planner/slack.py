@@ -50,14 +50,14 @@ from .plan_tolerances import (
     SLACK_RELAX_STEPS,
     TASK_ATOL,
 )
-from .touchset import Point, plan_touch_set, plan_with_sides
+from .touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
 
 __all__ = ["plan_slack", "integral", "recovery", "relaxed"]
 
 
 def _unrecovered(problem: Problem):
     """No recovery time works: the cheapest plan that keeps safety and the limits only."""
-    initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
+    initial = terminal_points(problem)
     ts = plan_touch_set(problem, initial, use_task=False)
     if not ts.feasible:
         return None
@@ -95,9 +95,8 @@ def _recovery(problem: Problem, t_r: float, normals, search: bool, seed=()):
     """:func:`recovery` and the pass sides its plan was built with; ``seed`` are points
     to start the exchange iteration from (the active points of a plan for a nearby
     recovery time: task points before ``t_r`` are dropped)."""
-    initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
-    initial = initial + tuple(p for p in seed if p.kind != "terminal" and
-                              (p.kind != "task" or p.time >= t_r))
+    initial = terminal_points(problem) + tuple(
+        p for p in seed if p.kind not in TERMINAL_KINDS and (p.kind != "task" or p.time >= t_r))
     ts, sides = plan_with_sides(problem, initial, task_from=t_r, normals=normals or None,
                                 search=search)
     if not ts.feasible:
@@ -132,7 +131,7 @@ def _relaxed(problem: Problem, delta: float, normals, search: bool):
     # Problem caches nothing derived from D (its grids hold the centre and the neighbours
     # only), so swapping the parameters is the whole widened problem.
     wide = replace(problem, params=replace(prm, D=float(np.sqrt(prm.D ** 2 + delta))))
-    initial = () if problem.terminal is None else (Point("terminal", problem.tf),)
+    initial = terminal_points(problem)
     ts, _ = plan_with_sides(wide, initial, task_from=problem.t0 + MIN_TOUCH_DELAY,
                             normals=normals or None, search=search)
     if not ts.feasible:

@@ -63,7 +63,11 @@ from .plan_tolerances import (
     TOUCH_TIME_ATOL,
 )
 
-__all__ = ["Point", "TouchSet", "plan_touch_set", "plan_with_sides", "search_sides"]
+__all__ = ["Point", "TouchSet", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
+           "search_sides", "terminal_points"]
+
+#: Point kinds of a fixed terminal condition (equalities: they carry no multiplier).
+TERMINAL_KINDS: tuple[str, ...] = ("terminal", "terminal-velocity")
 
 @dataclass(frozen=True, slots=True)
 class Point:
@@ -72,7 +76,9 @@ class Point:
     Attributes
     ----------
     kind : str
-        ``"task"``, ``"safety"``, ``"speed"``, ``"control"``, ``"terminal"`` or ``"knot"``
+        ``"task"``, ``"safety"``, ``"speed"``, ``"control"``, ``"terminal"`` (the fixed
+        terminal state), ``"terminal-velocity"`` (the fixed terminal velocity of a plan
+        whose terminal position is free) or ``"knot"``
         (a free ramp representer ending at ``time``, no constraint: it lets the control
         bend there, which the control limit needs).
     time : float
@@ -148,6 +154,8 @@ def _functionals(problem: Problem, points) -> tuple[touch.Functionals, list[int]
             where.append(-1)
         elif pt.kind == "knot":
             where.append(key_of(touch.POS, pt.time - problem.t0))
+        elif pt.kind == "terminal-velocity":
+            where.append(key_of(touch.VEL, T))
         elif pt.kind == "terminal":
             where.append(key_of(touch.POS, T))
             key_of(touch.VEL, T)
@@ -199,13 +207,16 @@ def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale
     bh = np.full(len(half), 2.0 * prm.R * (1.0 + TOUCH_MARGIN) / radius_scale)
     Ce = np.zeros((0, n))
     we = np.zeros((0, d))
-    if "terminal" in kinds:
-        k = kinds.index("terminal")
+    if "terminal" in kinds or "terminal-velocity" in kinds:
         pf, vf = problem.terminal
-        i = where[k]
         iv = int(np.nonzero((f.kind == touch.VEL) & (f.tau == T))[0][0])
-        Ce = G[[i, iv]]
-        we = np.stack([pf - xbar[i], vf - xbar[iv]])
+        if pf is None:  # the terminal velocity alone
+            Ce = G[[iv]]
+            we = (vf - xbar[iv])[None, :]
+        else:
+            i = where[kinds.index("terminal")]
+            Ce = G[[i, iv]]
+            we = np.stack([pf - xbar[i], vf - xbar[iv]])
     return touch.Rows(Cb, wb, rb, Ch, wh, nh, bh, Ce, we)
 
 
@@ -466,16 +477,28 @@ def _refine(problem: Problem, pieces: pc.Pieces, points, k: int, t_star: float, 
 
 # -- the exchange iteration ------------------------------------------------------------------
 def _terminal_ok(problem: Problem, pieces: pc.Pieces) -> bool:
-    """A fixed terminal state is met (the saddle solve enforces it unless it is singular)."""
+    """A fixed terminal state (or velocity) is met (the saddle solve enforces it unless it
+    is singular)."""
     if problem.terminal is None:
         return True
     pf, vf = problem.terminal
-    p = pc.evaluate(pieces, problem.tf)
     v = pc.evaluate(pieces, problem.tf, 1)
-    tol = CONTINUITY_ATOL + CONTINUITY_RTOL * (1.0 + float(np.max(np.abs(pf))))
-    return bool(np.max(np.abs(p - pf)) <= tol and
-                np.max(np.abs(v - vf)) <= CONTINUITY_ATOL + CONTINUITY_RTOL * (
-                    1.0 + float(np.max(np.abs(vf)))))
+    ok = np.max(np.abs(v - vf)) <= CONTINUITY_ATOL + CONTINUITY_RTOL * (
+        1.0 + float(np.max(np.abs(vf))))
+    if pf is not None:
+        p = pc.evaluate(pieces, problem.tf)
+        tol = CONTINUITY_ATOL + CONTINUITY_RTOL * (1.0 + float(np.max(np.abs(pf))))
+        ok = ok and np.max(np.abs(p - pf)) <= tol
+    return bool(ok)
+
+
+def terminal_points(problem: Problem) -> tuple[Point, ...]:
+    """The points a plan of ``problem`` starts from: none for a free terminal state, the
+    terminal state, or the terminal velocity alone (``problem.terminal = (None, v_f)``)."""
+    if problem.terminal is None:
+        return ()
+    kind = "terminal-velocity" if problem.terminal[0] is None else "terminal"
+    return (Point(kind, problem.tf),)
 
 
 def _violations(problem: Problem, chk: Check, use_safety: bool, use_task: bool = True):
@@ -542,7 +565,7 @@ def _prune(s: _Solved) -> list:
     """Drop inactive points (keep terminal ones)."""
     m = _multipliers(s)
     return [p for p, mk in zip(s.points, m, strict=True)
-            if mk > 0.0 or p.kind in ("terminal", "knot")]
+            if mk > 0.0 or p.kind in TERMINAL_KINDS + ("knot",)]
 
 
 def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
@@ -620,7 +643,7 @@ def _lower_bound(problem: Problem, ts: TouchSet) -> float:
     """A lower bound on the optimum: the finite problem over the task points of ``ts`` alone
     (a relaxation of Problem 1: safety, the speed and the control limit dropped, the task
     constraint kept at finitely many points). ``0`` when there are none or it fails."""
-    task = [p for p in ts.points if p.kind in ("task", "terminal")]
+    task = [p for p in ts.points if p.kind in ("task",) + TERMINAL_KINDS]
     if not task:
         return 0.0
     s = _solve(problem, task, None)

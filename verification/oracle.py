@@ -18,7 +18,8 @@ and the energy ``1/2 integral |u|^2`` is the exact quadratic
 the nodes ``k = 1 ... n``: the task ``|p_k - c_k|^2 <= D^2``, safety
 ``|p_k - q_{j,k}|^2 >= 4 R^2`` for every neighbour, ``|v_k| <= v_max``, and
 ``|U_k| <= u_max`` (exact: ``|u|`` is convex on each linear piece, so its maximum is at a
-node). A fixed terminal state is two equality constraints; the soft task constraint adds
+node). A fixed terminal state is two equality constraints (a terminal velocity alone, one);
+the soft task constraint adds
 ``e_k >= max(g_k, 0)`` with the trapezoidal cost ``(alpha / 2) sum w_k e_k``. The problem is
 solved with SLSQP and exact gradients.
 
@@ -151,7 +152,7 @@ def solve(p0, v0, horizon: float, centre, *, D: float, R: float = 1.0, neighbour
         Neighbour positions at the nodes.
     v_max, u_max : float, optional
     terminal : (p_f, v_f), optional
-        Fixed terminal state.
+        Fixed terminal state; ``p_f = None`` fixes the terminal velocity alone.
     alpha : float, optional
         Soft task constraint with this slack weight (``None``: hard).
     t0 : float
@@ -257,16 +258,22 @@ def solve(p0, v0, horizon: float, centre, *, D: float, R: float = 1.0, neighbour
 
         cons.append({"type": "ineq", "fun": ctrl_fun, "jac": ctrl_jac})
     if terminal is not None:
-        pf = np.asarray(terminal[0], float)
+        # (p_f, v_f), or (None, v_f): the terminal velocity alone, the position free.
+        pf = None if terminal[0] is None else np.asarray(terminal[0], float)
         vf = np.asarray(terminal[1], float)
         Jt = np.zeros((2 * d, nv))
         for a in range(d):
             Jt[a, a:nu:d] = Ap[n]
             Jt[d + a, a:nu:d] = Av[n]
+        if pf is None:
+            Jt = Jt[d:]
 
         def term_fun(x):
             U = unpack(x)
-            return np.concatenate([P0[n] + Ap[n] @ U - pf, v0 + Av[n] @ U - vf])
+            v_end = v0 + Av[n] @ U - vf
+            if pf is None:
+                return v_end
+            return np.concatenate([P0[n] + Ap[n] @ U - pf, v_end])
 
         cons.append({"type": "eq", "fun": term_fun, "jac": lambda x: Jt})
 
