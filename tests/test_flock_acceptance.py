@@ -66,7 +66,9 @@ def test_fixed_topology_is_connected_and_collision_free():
     "on seeds 0 and 1): the remaining disagreement is mostly sliding along the task "
     "circles (|p_i - c_i| = D, relative velocity tangential), "
     "which the free-terminal-state optimum over a 2 s horizon keeps (curving costs "
-    "~|w|^4 H / D^2, braking ~|w|^2 / H); see docs/flock.md"))
+    "~|w|^4 H / D^2, braking ~|w|^2 / H); see docs/flock.md. With the terminal velocity "
+    "matched to the centre's (FlockConfig(terminal='centre-velocity')) it holds: "
+    "tests/test_terminal_velocity.py"))
 def test_fixed_topology_velocity_consensus_100x():
     ratios = {seed: dispersion_ratio(fixed_run(seed)) for seed in FIXED_SEEDS}
     assert all(fixed_run(s).metrics["collisions"] == 0 for s in FIXED_SEEDS)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_flock_acceptance import FIXED
+from test_flock_acceptance import FIXED, FIXED_SEEDS
 
 from planner.controllers import HybridPlanner
 from planner.flock import FlockConfig, simulate
@@ -106,12 +106,14 @@ def test_controller_and_config_validate_the_option():
 
 
 def test_fixed_topology_consensus_with_the_terminal_velocity():
-    """8 boids, k = 4, fixed topology: matching the predicted centre's velocity at the end
-    of every plan brings the velocity dispersion down by 100x within 20 s, without a
-    collision (Problem 1 alone does not: tests/test_flock_acceptance.py)."""
-    res = simulate(FlockConfig(**{**FIXED, "duration": 20.0}, terminal="centre-velocity",
-                               seed=0))
-    m = res.metrics
-    disp = np.asarray(m["velocity_dispersion"])
-    assert m["collisions"] == 0
-    assert disp[0] / max(disp[-1], 1e-300) >= 100.0
+    """8 boids, k = 4, fixed connected topology (the acceptance scenario): matching the
+    predicted centre's velocity at the end of every plan brings the velocity dispersion
+    down by at least 100x within 20 s on every seed, without a collision (exact check).
+    Problem 1 alone does not (the strict xfail in tests/test_flock_acceptance.py)."""
+    for seed in FIXED_SEEDS:
+        res = simulate(FlockConfig(**FIXED, terminal="centre-velocity", seed=seed))
+        m = res.metrics
+        disp = np.asarray(m["velocity_dispersion"])
+        assert m["min_distance_exact"] is True
+        assert m["collisions"] == 0, m["contacts"]
+        assert disp[0] / max(disp[-1], 1e-300) >= 100.0, (seed, disp[0] / disp[-1])
