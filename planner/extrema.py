@@ -324,42 +324,45 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
     """The rows of :func:`grouped_max_lists` whose maximum may be interior and matter:
     settle them by subdivision or find their roots, updating ``vals`` (per row, the end
     value on entry) and ``taus`` (time of a row's value when it is not an end) in place."""
-    ng = len(bounds) - 1
-    level = [max(best[k], floors[k]) for k in range(ng)]
-    # Rows whose bound exceeds their group's level, and their slack (relative to the size
-    # of their Bernstein coefficients) for telling an end maximum from an interior one.
-    over = [[r for r in range(bounds[k], bounds[k + 1]) if ub[r] > level[k]]
-            for k in range(ng)]
-    cand = [r for rs in over for r in rs]
-    if not cand:
+    # Rows whose bound exceeds their group's level (its best end value or its floor).
+    over = []
+    for k in range(len(bounds) - 1):
+        lv = max(best[k], floors[k])
+        for r in range(bounds[k], bounds[k + 1]):
+            if ub[r] > lv:
+                over.append((r, k, lv))
+    if not over:
         return
-    sub = b[cand] if len(cand) > 1 else b[cand[0]:cand[0] + 1]
-    sl = {r: 1e-13 * (1.0 + max(map(abs, row)))
-          for r, row in zip(cand, sub.tolist(), strict=True)}
-    rows: list[int] = []
-    gid: list[int] = []
-    for k in range(ng):
-        a, z = bounds[k], bounds[k + 1]
-        nk = [r for r in over[k] if ub[r] > vals[r] + sl[r]]
-        if nk and decide is not None and decide[k] and best[k] > floors[k]:
-            # Over the floor already: settled unless another owner's row may be larger.
-            if strides is None:
-                continue
-            s = strides[k]
-            seg = vals[a:z]
-            own = seg.index(max(seg)) // s
-            if all((r - a) // s == own for r in nk):
-                continue
-        rows += nk
-        gid += [k] * len(nk)
-    if not rows:
+    sub = b[[r for r, _, _ in over]] if len(over) > 1 else b[over[0][0]:over[0][0] + 1]
+    # Of those, the rows whose bound is not an end value, up to a slack relative to the size
+    # of their Bernstein coefficients: (position in sub, row, group, level, slack).
+    need = []
+    for i, ((r, k, lv), row) in enumerate(zip(over, sub.tolist(), strict=True)):
+        sl = 1e-13 * (1.0 + max(map(abs, row)))
+        if ub[r] > vals[r] + sl:
+            need.append((i, r, k, lv, sl))
+    if decide is not None:
+        drop = set()
+        for k in sorted({x[2] for x in need}):
+            if decide[k] and best[k] > floors[k]:
+                # Over the floor already: settled unless another owner's row may be larger.
+                if strides is not None:
+                    a, s = bounds[k], strides[k]
+                    seg = vals[a:bounds[k + 1]]
+                    own = seg.index(max(seg)) // s
+                    if any((x[1] - a) // s != own for x in need if x[2] == k):
+                        continue
+                drop.add(k)
+        if drop:
+            need = [x for x in need if x[2] not in drop]
+    if not need:
         return
     # Halving settles most rows that only touch their level at an end, or stay below it,
     # without roots.
-    settled, bnd = _subdivided_bounds(sub if len(rows) == len(cand) else b[rows],
-                                      [level[k] for k in gid], [sl[r] for r in rows])
+    settled, bnd = _subdivided_bounds(sub if len(need) == len(over) else sub[[x[0] for x in need]],
+                                      [x[3] for x in need], [x[4] for x in need])
     open_rows = []
-    for r, k, done, bd in zip(rows, gid, settled, bnd, strict=True):
+    for (_, r, k, _, _), done, bd in zip(need, settled, bnd, strict=True):
         if not done:
             open_rows.append(r)
         elif bd > vals[r] and floors[k] > best[k]:

@@ -233,10 +233,11 @@ class _Layout:
 
 
 @lru_cache(maxsize=LAYOUT_CACHE)
-def _layout(prm: Params, hl: tuple, J: int, exact: bool, use_nb: bool,
-            task_rows: tuple | None) -> _Layout:
-    """The :class:`_Layout` of a check on a grid with interval lengths ``hl`` (a replan's
-    one-piece grid is the same for every replan with the same horizon: cached)."""
+def _layout(R: float, D: float, v_max: float | None, u_max: float | None, hl: tuple, J: int,
+            exact: bool, use_nb: bool, task_rows: tuple | None) -> _Layout:
+    """The :class:`_Layout` of a check with the parameters ``R, D, v_max, u_max`` on a grid
+    with interval lengths ``hl`` (a replan's one-piece grid is the same for every replan
+    with the same horizon: cached)."""
     G = len(hl)
     h = np.array(hl)
     names, sizes, floors, hs = ["task"], [G], [-np.inf if exact else TASK_ATOL], [h]
@@ -247,15 +248,15 @@ def _layout(prm: Params, hl: tuple, J: int, exact: bool, use_nb: bool,
         sizes.append(J * G)
         floors.append(-np.inf if exact else SAFETY_ATOL)
         hs += [h] * J
-    if exact or prm.v_max is not None:
+    if exact or v_max is not None:
         names.append("speed")
         sizes.append(G)
-        floors.append(-np.inf if exact else prm.v_max**2 * (1.0 + LIMIT_RTOL) ** 2)
+        floors.append(-np.inf if exact else v_max**2 * (1.0 + LIMIT_RTOL) ** 2)
         hs.append(h)
-    if exact or prm.u_max is not None:
+    if exact or u_max is not None:
         names.append("control")
         sizes.append(G)
-        floors.append(-np.inf if exact else prm.u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
+        floors.append(-np.inf if exact else u_max**2 * (1.0 + LIMIT_RTOL) ** 2)
         hs.append(h)
     # In bound mode a violated constraint is settled by any value over its limit (for
     # safety, once no other neighbour can be closer: its neighbour names the binding one).
@@ -266,8 +267,8 @@ def _layout(prm: Params, hl: tuple, J: int, exact: bool, use_nb: bool,
     n_ref = 1 + (J if use_nb else 0)
     sign = np.full((n_ref, 1, 1), -1.0)
     sign[0] = 1.0
-    offset = np.full((n_ref, 1), 4.0 * prm.R * prm.R)
-    offset[0] = -(prm.D * prm.D)
+    offset = np.full((n_ref, 1), 4.0 * R * R)
+    offset[0] = -(D * D)
     for a in (h_all, sign, offset):
         a.setflags(write=False)
     bounds = [0]
@@ -313,7 +314,7 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
             task_rows, end_only = np.array([G - 1]), True
     gl = grid.tolist()
     hl = tuple([b - a for a, b in zip(gl[:-1], gl[1:], strict=True)])
-    lay = _layout(prm, hl, J, exact, use_nb,
+    lay = _layout(prm.R, prm.D, prm.v_max, prm.u_max, hl, J, exact, use_nb,
                   None if task_rows is None else tuple(task_rows.tolist()))
     # |p - c|^2 and every |p - p_j|^2 in one go, then g and 4R^2 - |p - p_j|^2 in place.
     sq = pc.sqnorm(P[None] - (refs if use_nb else refs[:1]))
