@@ -68,6 +68,7 @@ __all__ = [
     "Scenario",
     "SCENARIOS",
     "METHODS",
+    "PLANNERS",
     "METHOD_TITLES",
     "BASELINE_PARAMS",
     "DEFAULT_BUDGET",
@@ -185,10 +186,14 @@ SCENARIOS: dict[str, Scenario] = {
     )
 }
 
-METHODS: tuple[str, ...] = ("hybrid", "cbf_qp", "reynolds", "olfati_saber")
+METHODS: tuple[str, ...] = ("hybrid", "hybrid_cv", "cbf_qp", "reynolds", "olfati_saber")
+
+#: The methods that run the hybrid planner (planning controllers).
+PLANNERS: tuple[str, ...] = ("hybrid", "hybrid_cv")
 
 METHOD_TITLES: dict[str, str] = {
     "hybrid": "hybrid planner",
+    "hybrid_cv": "hybrid planner, centre velocity at tf",
     "cbf_qp": "CBF-QP",
     "reynolds": "Reynolds",
     "olfati_saber": "Olfati-Saber",
@@ -284,8 +289,9 @@ def make_controller(method: str, config: FlockConfig):
     -------
     planner.HybridPlanner or planner.baselines.BaselineController
     """
-    if method == "hybrid":
-        return HybridPlanner(config.params())
+    if method in PLANNERS:
+        return HybridPlanner(config.params(),
+                             terminal="centre-velocity" if method == "hybrid_cv" else "free")
     if method not in _BASELINES:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     return _BASELINES[method].from_config(config, **BASELINE_PARAMS[method])
@@ -378,7 +384,7 @@ def run_one(scenario: str, method: str, seed: int, *, quick: bool = True,
     """
     config = scenario_config(scenario, seed, quick=quick, duration=duration)
     inner = make_controller(method, config)
-    timed = _TimedPlanner(inner) if method == "hybrid" else _TimedReactive(inner)
+    timed = _TimedPlanner(inner) if method in PLANNERS else _TimedReactive(inner)
     w, c = time.perf_counter(), time.process_time()
     res = simulate(config, controller=timed)
     wall, cpu = time.perf_counter() - w, time.process_time() - c
@@ -653,7 +659,7 @@ def _ok(cell: dict) -> list[dict]:
 # findings, from the numbers
 # ---------------------------------------------------------------------------------------
 #: Constraint-driven methods and the rule-based ones they are compared with.
-CONSTRAINT_DRIVEN: tuple[str, ...] = ("hybrid", "cbf_qp")
+CONSTRAINT_DRIVEN: tuple[str, ...] = ("hybrid", "hybrid_cv", "cbf_qp")
 RULE_BASED: tuple[str, ...] = ("reynolds", "olfati_saber")
 
 
@@ -755,11 +761,14 @@ def _findings(results: dict) -> list[str]:
                   + ("loses on " + "; ".join(f"{k} ({', '.join(v)})"
                                            for k, v in losses.items())
                      if losses else "loses on nothing measured here") + "."]
-    both = [s for s in scen if by.get((s, "hybrid")) and by.get((s, "cbf_qp"))]
-    if both:
-        lines += ["", "The hybrid planner against the reactive CBF-QP, where both ran:", ""]
+    for pm in PLANNERS:
+        both = [s for s in scen if by.get((s, pm)) and by.get((s, "cbf_qp"))]
+        if not both:
+            continue
+        lines += ["", f"The {METHOD_TITLES[pm]} against the reactive CBF-QP, where both "
+                  "ran:", ""]
         for s in both:
-            res = _compare(by, s, ("hybrid",), ("cbf_qp",))
+            res = _compare(by, s, (pm,), ("cbf_qp",))
             parts = []
             for outcome, word in (("win", "better"), ("loss", "worse"), ("tie", "equal")):
                 items = [text for _, o, text in res if o == outcome]
@@ -790,8 +799,8 @@ def _findings(results: dict) -> list[str]:
 # ---------------------------------------------------------------------------------------
 # figures
 # ---------------------------------------------------------------------------------------
-_COLOURS = {"hybrid": "#d62728", "cbf_qp": "#1f77b4", "reynolds": "#2ca02c",
-            "olfati_saber": "#9467bd"}
+_COLOURS = {"hybrid": "#d62728", "hybrid_cv": "#ff7f0e", "cbf_qp": "#1f77b4",
+            "reynolds": "#2ca02c", "olfati_saber": "#9467bd"}
 
 
 def write_figures(results: dict, folder: pathlib.Path) -> list[pathlib.Path]:
@@ -896,6 +905,9 @@ def write_figures(results: dict, folder: pathlib.Path) -> list[pathlib.Path]:
 # the document
 # ---------------------------------------------------------------------------------------
 def _params_text(method: str) -> str:
+    if method == "hybrid_cv":
+        return (_params_text("hybrid") + " Every plan ends at the predicted centre's velocity "
+                "(`terminal=\"centre-velocity\"`); Problem 1 when that has no hard plan.")
     if method == "hybrid":
         return ("`planner.HybridPlanner(config.params())`: Problem 1 with the hard task "
                 "constraint softened only when infeasible (slack weight alpha = 10), horizon "
@@ -910,6 +922,9 @@ def _params_text(method: str) -> str:
 
 _CITATIONS = {
     "hybrid": "the paper (`paper/beyond_reynolds.tex`), Problem 1; `planner.hybrid.plan`.",
+    "hybrid_cv": "Problem 1 with the terminal velocity fixed to the predicted centre's, "
+                 "the terminal position free (an extension of the paper, docs/flock.md); "
+                 "`planner.HybridPlanner(..., terminal=\"centre-velocity\")`.",
     "reynolds": "C. W. Reynolds, \"Flocks, herds and schools: A distributed behavioral "
                 "model\", SIGGRAPH '87 (separation, alignment, cohesion with prioritized "
                 "acceleration allocation; k-NN neighbourhoods).",
@@ -1065,11 +1080,11 @@ def render_markdown(results: dict, speed: dict | None = None,
         extra = []
         for c in _cells_of(results, name):
             ok = _ok(c)
-            if c["method"] == "hybrid" and ok:
+            if c["method"] in PLANNERS and ok:
                 st_counts: Counter[str] = Counter()
                 for x in ok:
                     st_counts.update(x["plan_statuses"])
-                extra.append("hybrid plan statuses: " + ", ".join(
+                extra.append(f"{c['method']} plan statuses: " + ", ".join(
                     f"{k} {v}" for k, v in sorted(st_counts.items())))
             if c["method"] == "cbf_qp" and ok:
                 extra.append("CBF-QP boid-steps with relaxed (jointly infeasible) hard rows: "

@@ -91,6 +91,15 @@ def test_the_loop_applies_the_baseline_from_the_scenario_state(method):
     assert summary["energy"] == pytest.approx(np.mean(res.metrics["energy_per_boid"]))
 
 
+def test_the_planner_methods_run_the_hybrid_planner_with_their_terminal_condition():
+    cfg = compare.scenario_config("default", 0, duration=0.5)
+    assert compare.make_controller("hybrid", cfg).terminal == "free"
+    assert compare.make_controller("hybrid_cv", cfg).terminal == "centre-velocity"
+    summary = compare.run_one("default", "hybrid_cv", 0, duration=0.5)
+    assert summary["collisions"] == 0
+    assert sum(summary["plan_statuses"].values()) > 0
+
+
 # ----------------------------------------------------------------------------- the baselines
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("method", ["reynolds", "olfati_saber"])
