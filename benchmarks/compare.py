@@ -906,8 +906,9 @@ def write_figures(results: dict, folder: pathlib.Path) -> list[pathlib.Path]:
 # ---------------------------------------------------------------------------------------
 def _params_text(method: str) -> str:
     if method == "hybrid_cv":
-        return (_params_text("hybrid") + " Every plan ends at the predicted centre's velocity "
-                "(`terminal=\"centre-velocity\"`); Problem 1 when that has no hard plan.")
+        return ("`planner.HybridPlanner(config.params(), terminal=\"centre-velocity\")`: as "
+                "the hybrid planner, and every plan ends at the predicted centre's velocity "
+                "(Problem 1 when that has no hard-feasible plan).")
     if method == "hybrid":
         return ("`planner.HybridPlanner(config.params())`: Problem 1 with the hard task "
                 "constraint softened only when infeasible (slack weight alpha = 10), horizon "
