@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
-from primitives import kernels, symbolic
+from primitives import kernels
 from primitives.arcs import Arc, Coast, Cubic, PolynomialArc
 from primitives.junctions import tracking_entries
 from primitives.tracking import SafetyTracking, TaskTracking
@@ -83,15 +82,6 @@ def coast_end_offset(problem: Problem) -> np.ndarray:
                                                       c, strict=True)])
 
 
-@cache
-def _terminal_touch_scalar():
-    """:func:`primitives.kernels.terminal_touch` on Python floats, one axis per call
-    (``math`` back end of the same derivation: the same operations, without NumPy calls on
-    ``(d,)`` arrays)."""
-    return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
-                             ("a", "b", "offset", "multiplier"), backend="math")
-
-
 def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candidate | None:
     """The cubic ending on the task circle at ``tf`` with ``u(tf) = 0`` (``None`` if the
     coast ends inside the circle or exactly at the centre); ``offset`` is
@@ -102,7 +92,7 @@ def terminal_touch(problem: Problem, offset: np.ndarray | None = None) -> Candid
     D = problem.params.D
     if Wn <= D or Wn == 0.0:
         return None
-    f = _terminal_touch_scalar()
+    f = kernels.terminal_touch_scalar()
     ab = [f(T, w, Wn, D)[:2] for w in W.tolist()]
     arc = Cubic._from_state(problem.t0, problem.tf, problem.p0, problem.v0,
                             [b for _, b in ab], [a for a, _ in ab])

@@ -12,12 +12,11 @@ The constrained and saturated arcs live in their own modules and derive from :cl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 from typing import ClassVar
 
 import numpy as np
 
-from . import kernels, symbolic
+from . import kernels
 from . import polynomial as poly
 from ._validate import finite_array, interval
 from .tolerances import TIME_ATOL
@@ -183,14 +182,6 @@ def _cubic_coeffs(p0, v0, u0, jerk) -> np.ndarray:
     return c
 
 
-@cache
-def _cubic_energy_scalar():
-    """``(T, a, b) -> 1/2 integral u**2`` on one axis for ``u = b + a tau``, on Python floats
-    (``math`` back end of the derivation :func:`primitives.kernels.cubic_energy` uses)."""
-    return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy",
-                             backend="math")
-
-
 def _axis_sum(values: list) -> float:
     """Sum over axes in the order ``np.sum`` adds them (one after the other below 8)."""
     if len(values) >= 8:
@@ -270,7 +261,7 @@ class Cubic(PolynomialArc):
 
     def energy(self) -> float:
         T = self.t1 - self.t0
-        f = _cubic_energy_scalar()
+        f = kernels.cubic_energy_scalar()
         c2, c3 = self.coeffs[2:4].tolist()
         # Per axis on floats: the same operations as kernels.cubic_energy on (jerk, u0).
         return _axis_sum([f(T, 6.0 * j, 2.0 * u) for j, u in zip(c3, c2, strict=True)])

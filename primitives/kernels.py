@@ -22,11 +22,13 @@ __all__ = [
     "cubic_bvp_with_energy",
     "cubic_bvp_weights",
     "cubic_energy",
+    "cubic_energy_scalar",
     "fixed_position_free_velocity",
     "free_position_fixed_velocity",
     "tracking_entry",
     "tracking_entry_weights",
     "terminal_touch",
+    "terminal_touch_scalar",
     "quintic_hermite",
     "slack_basis",
     "slack_boundary",
@@ -75,6 +77,13 @@ def cubic_energy():
 
 
 @cache
+def cubic_energy_scalar():
+    """:func:`cubic_energy` on Python floats, one axis per call (``math`` back end)."""
+    return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy",
+                             backend="math")
+
+
+@cache
 def fixed_position_free_velocity():
     """``(T, dp) -> (a, b)`` per axis: fixed end position, free end velocity (``u(tf) = 0``)."""
     return symbolic.generate(symbolic.fixed_position_free_velocity(), ("T", "dp"), ("a", "b"))
@@ -115,6 +124,13 @@ def terminal_touch():
     """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``."""
     return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
                              ("a", "b", "offset", "multiplier"))
+
+
+@cache
+def terminal_touch_scalar():
+    """:func:`terminal_touch` on Python floats, one axis per call (``math`` back end)."""
+    return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
+                             ("a", "b", "offset", "multiplier"), backend="math")
 
 
 @cache

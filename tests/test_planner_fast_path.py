@@ -199,7 +199,7 @@ def test_float_closed_forms_equal_the_numpy_kernels(seed, d):
     W = rng.normal(size=d) * 2.0
     Wn = float(np.sqrt(W @ W))
     a, b, _, _ = kernels.terminal_touch()(Tc, W, Wn, 0.5 * Wn)
-    f = cd._terminal_touch_scalar()
+    f = kernels.terminal_touch_scalar()
     got = np.array([f(Tc, x, Wn, 0.5 * Wn)[:2] for x in W.tolist()])
     np.testing.assert_array_equal(got[:, 0], np.broadcast_to(a, (d,)))
     np.testing.assert_array_equal(got[:, 1], np.broadcast_to(b, (d,)))
