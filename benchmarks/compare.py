@@ -1109,11 +1109,16 @@ def render_markdown(results: dict, speed: dict | None = None,
         "and the CBF-QP are the constraint-driven methods — they minimise control effort "
         "subject to safety (hard) and the task constraint g_i <= 0 (softened with a slack) "
         "and have no alignment or velocity-matching term, so polarization is not what they "
-        "optimise; Reynolds and Olfati-Saber steer towards alignment and spacing directly "
-        "and keep their distance only through separation / repulsion terms, with no "
-        "guarantee. The CBF-QP solves one small QP per boid per step; the hybrid planner "
-        "plans a whole horizon per replan with exact constraint checks, which is where its "
-        "compute cost comes from.", ""]
+        "optimise (the centre-velocity variant of the hybrid planner adds one: every plan "
+        "ends at the predicted centre's velocity); Reynolds and Olfati-Saber steer towards "
+        "alignment and spacing directly and keep their distance only through separation / "
+        "repulsion terms, with no guarantee. Safety of a planned method holds against the "
+        "predictions it plans with: a plan reported infeasible (no candidate keeps 2R from "
+        "every predicted neighbour) is executed with the largest margin found (the planner's "
+        "runs that collided had such plans; which plan caused each contact is not traced "
+        "here). The CBF-QP solves one small QP per boid per "
+        "step; the hybrid planner plans a whole horizon per replan with exact constraint "
+        "checks, which is where its compute cost comes from.", ""]
     return "\n".join(lines) + "\n"
 
 
