@@ -975,7 +975,9 @@ def _run_lines(run: dict) -> list[str]:
 
 def merge_suites(suites: Sequence[dict]) -> dict:
     """Merge results of several :func:`run_suite` calls (e.g. baselines and the planner run
-    separately); a later cell of the same scenario and method replaces an earlier one.
+    separately); a later cell of the same scenario and method replaces an earlier one,
+    unless it ran only seeds the earlier cell did not finish: then its runs fill those
+    seeds in (a slow cell run one seed at a time, :func:`_fill_seeds`).
 
     Every run keeps its own settings and environment (commit, load, date) under ``runs``.
     """
@@ -989,7 +991,7 @@ def merge_suites(suites: Sequence[dict]) -> dict:
         keys = []
         for cell in suite["cells"]:
             key = (cell["scenario"], cell["method"])
-            cells[key] = cell
+            cells[key] = _fill_seeds(cells[key], cell) if key in cells else cell
             keys.append(key)
         runs.extend(suite.get("runs") or [{"settings": suite["settings"],
                                            "environment": suite["environment"],
@@ -1000,6 +1002,18 @@ def merge_suites(suites: Sequence[dict]) -> dict:
                                                    morder.get(c["method"], 99)))
     return {"settings": suites[0]["settings"], "environment": suites[0]["environment"],
             "cells": merged, "runs": runs}
+
+
+def _fill_seeds(earlier: dict, later: dict) -> dict:
+    """``later``, or ``earlier`` with the seeds it did not finish taken from ``later`` when
+    ``later`` ran nothing but such seeds (the wall time spent is the sum)."""
+    done = {r["seed"] for r in earlier["runs"] if r["status"] == "ok"}
+    ran = {r["seed"] for r in later["runs"]}
+    if not ran or ran & done or not ran <= set(earlier["seeds"]):
+        return later
+    new = {r["seed"]: r for r in later["runs"]}
+    runs = [new.get(r["seed"], r) for r in earlier["runs"]]
+    return {**earlier, "runs": runs, "spent": earlier["spent"] + later["spent"]}
 
 
 def render_markdown(results: dict, speed: dict | None = None,

@@ -100,6 +100,28 @@ def test_the_planner_methods_run_the_hybrid_planner_with_their_terminal_conditio
     assert sum(summary["plan_statuses"].values()) > 0
 
 
+def test_merge_fills_unfinished_seeds_from_a_later_run():
+    def cell(seeds, runs, spent):
+        return {"scenario": "squeeze", "method": "hybrid", "budget": 10.0, "seeds": seeds,
+                "spent": spent, "runs": runs}
+
+    def suite(c):
+        return {"settings": {"quick": True}, "environment": {}, "cells": [c]}
+
+    ok = {"seed": 0, "status": "ok", "summary": {"energy": 1.0}}
+    miss1 = {"seed": 1, "status": "not run", "reason": "exceeded budget"}
+    late1 = {"seed": 1, "status": "ok", "summary": {"energy": 2.0}}
+    first = cell([0, 1], [ok, miss1], 5.0)
+    merged = compare.merge_suites([suite(first), suite(cell([1], [late1], 3.0))])
+    (c,) = merged["cells"]
+    assert [r["status"] for r in c["runs"]] == ["ok", "ok"] and c["spent"] == 8.0
+    assert len(merged["runs"]) == 2
+    # A later cell that re-runs a finished seed replaces the earlier cell, as before.
+    again = cell([0], [{**ok, "summary": {"energy": 3.0}}], 1.0)
+    (c,) = compare.merge_suites([suite(first), suite(again)])["cells"]
+    assert c is again
+
+
 # ----------------------------------------------------------------------------- the baselines
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("method", ["reynolds", "olfati_saber"])
