@@ -365,6 +365,8 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
             # where no multiplier grows by more than DUAL_STEP_GROWTH times the larger of
             # its value and the mean of the positive ones.
             t = _step_cap(x, step)
+            if not t > 0.0:
+                continue
             for _ in range(10 if attempt < 2 else 40):
                 xn = np.maximum(x + t * step, 0.0)
                 trial = dual(xn[:mb], xn[mb:])
@@ -387,12 +389,16 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
 
 
 def _step_cap(x: np.ndarray, step: np.ndarray) -> float:
-    """The largest ``t <= 1`` with ``|t step_i| <= DUAL_STEP_GROWTH max(x_i, xbar)``."""
+    """The largest ``t <= 1`` with ``|t step_i| <= DUAL_STEP_GROWTH max(x_i, xbar)`` (``0``
+    for a step that is not finite)."""
     pos = x[x > 0.0]
     if pos.shape[0] == 0:
         return 1.0
     room = DUAL_STEP_GROWTH * np.maximum(x, float(np.mean(pos)))
-    worst = float(np.max(np.abs(step) / room))
+    with np.errstate(over="ignore", invalid="ignore"):
+        worst = float(np.max(np.abs(step) / room))
+    if not np.isfinite(worst):
+        return 0.0  # a step that is not finite (singular Newton system): no step
     return 1.0 if worst <= 1.0 else 1.0 / worst
 
 
