@@ -68,6 +68,21 @@ def numpy_reference() -> float:
     return min(timeit.repeat(lambda: a + a, number=n, repeat=5)) / n
 
 
+def batched_against_single(cases, params):
+    """``(plans of plan_many, its seconds, seconds of one plan call per case)``."""
+    if not cases:
+        return [], 0.0, 0.0
+    t = time.perf_counter()
+    many = plan_many(np.array([x[0] for x in cases]), np.array([x[1] for x in cases]),
+                     t0=0.0, centres=[x[2] for x in cases], params=params,
+                     neighbours=[x[3] for x in cases])
+    t_many = time.perf_counter() - t
+    t = time.perf_counter()
+    for p0, v0, c, nb in cases:
+        plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
+    return many, t_many, time.perf_counter() - t
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=200)
@@ -106,30 +121,12 @@ def main(argv=None) -> int:
         ratios.append(dt / wall[i])
         ratios_cpu.append(dc / max(cpu[i], 1e-9))
 
-    P0 = np.array([x[0] for x in cases])
-    V0 = np.array([x[1] for x in cases])
-    t = time.perf_counter()
-    many = plan_many(P0, V0, t0=0.0, centres=[x[2] for x in cases], params=params,
-                     neighbours=[x[3] for x in cases])
-    t_many = time.perf_counter() - t
-    t = time.perf_counter()
-    for p0, v0, c, nb in cases:
-        plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
-    t_single = time.perf_counter() - t
+    many, t_many, t_single = batched_against_single(cases, params)
     same = all(abs(a.energy - b.energy) <= 1e-9 * (1 + b.energy)
                for a, b in zip(many, plans, strict=True))
     # The same on the boids whose plan is a coast or a terminal touch (the batched stage).
     easy = [c for c, s in zip(cases, structs, strict=True) if s in ("coast", "terminal-touch")]
-    t = time.perf_counter()
-    if easy:
-        plan_many(np.array([x[0] for x in easy]), np.array([x[1] for x in easy]), t0=0.0,
-                  centres=[x[2] for x in easy], params=params,
-                  neighbours=[x[3] for x in easy])
-    t_many_easy = time.perf_counter() - t
-    t = time.perf_counter()
-    for p0, v0, c, nb in easy:
-        plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
-    t_single_easy = time.perf_counter() - t
+    _, t_many_easy, t_single_easy = batched_against_single(easy, params)
 
     print("# Hybrid planner timing\n")
     load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3

@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -88,8 +88,7 @@ class HybridPlanner:
             problem = prepare(p0, v0, t0=t0, centre=centre, params=self.params,
                               neighbours=neighbours, horizon=horizon)
             vf = pc.evaluate(problem.centre, problem.tf, 1)
-            out = plan(p0, v0, t0=t0, centre=centre, params=self.params,
-                       neighbours=neighbours, horizon=horizon, terminal=(None, vf))
+            out = solve_problem(replace(problem, terminal=(None, vf)))
             if out.status == "optimal":
                 return out
             return solve_problem(problem)

@@ -46,7 +46,8 @@ class Problem:
         on first use, since most replans never need them one by one).
     params : Params
     terminal : tuple of two arrays (d,), or None
-        Fixed terminal state ``(p_f, v_f)`` at ``tf``.
+        Fixed terminal state ``(p_f, v_f)`` at ``tf``; ``(None, v_f)`` fixes the terminal
+        velocity alone.
     grid : array, shape (G + 1,)
         Union of the breakpoints of the centre and the neighbours.
     centre_grid : array, shape (G, m + 1, d)

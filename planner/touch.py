@@ -224,7 +224,7 @@ class _Dual:
     :meth:`primal` returns.
     """
 
-    __slots__ = ("G", "rows", "mb", "n", "CI", "W", "rb2", "dG", "Cb2", "eq", "rhs_eq")
+    __slots__ = ("G", "rows", "mb", "n", "CI", "W", "rb2", "dG", "Cb2")
 
     def __init__(self, G: np.ndarray, rows: Rows):
         self.G = G
@@ -236,8 +236,6 @@ class _Dual:
         self.rb2 = rows.r_ball ** 2
         self.dG = np.diag(G).copy()
         self.Cb2 = rows.C_ball * rows.C_ball
-        self.eq = rows.C_eq.shape[0] > 0
-        self.rhs_eq = rows.w_eq
 
     def _system(self, mu: np.ndarray, nu: np.ndarray):
         rows = self.rows
@@ -253,14 +251,15 @@ class _Dual:
         """``(lam, S)``: the weights and the (projected) inverse of the system."""
         A, rhs = self._system(mu, nu)
         n = self.n
-        if self.eq:
-            me = self.rows.C_eq.shape[0]
+        Ce = self.rows.C_eq
+        me = Ce.shape[0]
+        if me:
             K = np.zeros((n + me, n + me))
             K[:n, :n] = A
-            K[:n, n:] = self.rows.C_eq.T
-            K[n:, :n] = self.rows.C_eq
+            K[:n, n:] = Ce.T
+            K[n:, :n] = Ce
             Kinv = _inv(K)
-            sol = Kinv @ np.concatenate([rhs, self.rhs_eq])
+            sol = Kinv @ np.concatenate([rhs, self.rows.w_eq])
             return sol[:n], Kinv[:n, :n]
         S = _inv(A)
         return S @ rhs, S
