@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -359,6 +360,8 @@ def solve_problem(problem: Problem) -> Plan:
     else:
         reason = f"g(t0) = {g0:.3g} > 0"
     sp = slack.plan_slack(problem)
+    if sp is None:
+        sp = _safety_only(problem, rejected)
     if sp is not None:
         cand, _, cost = sp
         return _finish(problem, cand, None, "slack",
@@ -370,6 +373,43 @@ def solve_problem(problem: Problem) -> Plan:
                    f"predictions ({cand.structure} is the one with the largest safety margin "
                    "that respects the limits)", False,
                    0.5 * prm.alpha * slack.integral(problem, cand.pieces))
+
+
+def _safety_only(problem: Problem, rejected: list) -> tuple[cd.Candidate, Check, float] | None:
+    """The cheapest candidate that keeps safety and the limits with the task ignored, or
+    ``None``; the last resort before a plan is declared infeasible.
+
+    The slack plans keep the touch-set iteration's task rows (recovery times, a widened
+    circle), and the plan that drops them (``"unrecovered"``) is a single touch-set solve.
+    When all of those fail, a safe plan may still exist: the whole candidate search of the
+    hard problem (:func:`_hard_candidates`: coast, terminal touch, touch sets with the side
+    search, safety tracking) is run on the problem with the task circle widened to a
+    radius no plan of the horizon comes near, ``D' = 10 (D + |s(t0)| + T |w(t0)|)`` (``s``,
+    ``w`` the offset and relative velocity from the centre). Each candidate is checked
+    exactly on the true problem for safety and the limits; the cheapest that passes is
+    returned with its slack cost (true ``D``). The candidates it checks are added to
+    ``rejected`` for :func:`_least_unsafe`.
+    """
+    prm = problem.params
+    s0 = problem.p0 - problem.refs[0, 0, 0]
+    w0 = problem.v0 - problem.refs[0, 0, 1]
+    far = 10.0 * (prm.D + float(np.linalg.norm(s0)) + problem.horizon * float(np.linalg.norm(w0)))
+    wide = replace(problem, params=replace(prm, D=far))
+    feasible, more = _hard_candidates(wide)
+    best = None
+    for cand, _ in feasible + more:
+        chk = check(problem, cand.pieces)
+        if chk.safety_ok and chk.speed_ok and chk.control_ok:
+            if best is None or cand.energy < best[0].energy:
+                best = (cand, chk)
+        else:
+            rejected.append((cand, chk))
+    if best is None:
+        return None
+    cand, chk = best
+    cand = cd.Candidate(f"safety-only:{cand.structure}", cand.arcs, cand.pieces, cand.energy,
+                        False)
+    return cand, chk, 0.5 * prm.alpha * slack.integral(problem, cand.pieces)
 
 
 def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:

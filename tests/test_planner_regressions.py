@@ -5,14 +5,19 @@ centre and neighbours as polynomial pieces), compared with the independent direc
 transcription optimum of :mod:`verification.oracle` on the same inputs.
 """
 
+import json
+from dataclasses import replace
+from pathlib import Path
+
 import numpy as np
 
 from planner import Params, plan
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import FEASIBILITY_ATOL
 from primitives.trajectory import Trajectory
-from verification import oracle
+from verification import exact, oracle
 from verification.claims._captured import PACKED_BOID
+from verification.tolerances import SAFETY_ATOL
 
 
 def _trajectory(arcs) -> Trajectory:
@@ -30,7 +35,7 @@ def _oracle(case, params, n=48, alpha=None, initial=None):
     times = t0 + np.linspace(0.0, H, n + 1)
     return oracle.solve(p0, v0, H, centre.position(times), D=params.D, R=params.R,
                         neighbours=np.stack([nb.position(times) for nb in nbs]), t0=t0,
-                        alpha=alpha, initial=initial)
+                        v_max=params.v_max, u_max=params.u_max, alpha=alpha, initial=initial)
 
 
 # FlockConfig(n=8, k=4, R=0.25, D=1.5, topology="fixed", heading_spread=pi/3,
@@ -332,3 +337,36 @@ def test_wedged_boid_slack_plan_widens_the_circle_instead_of_coasting():
     # widened over the whole horizon cannot follow.
     assert total <= 0.5 * 0.201
     assert total <= 15.0 * orc.cost
+
+
+# The squeeze scenario of benchmarks/compare.py (30 boids, k = 6, R = 0.25, D = 0.6, v_max = 2,
+# u_max = 5), seed 0: boid 17 at t = 0.65 s, 11 neighbours within reach. No plan keeps the
+# task constraint (the hard oracle fails too), every recovery time and widened circle of the
+# slack failed, and the single touch-set solve without the task ended 0.0015 m^2 inside a
+# neighbour's disc, so the call was "infeasible": the boid kept a stale plan, and the first
+# collisions of that run followed such plans. A safe plan exists (the safety-only search).
+SQUEEZED_PARAMS = Params(R=0.25, D=0.6, k=6, alpha=10.0, v_max=2.0, u_max=5.0, horizon=2.0)
+SQUEEZED_PLAN = json.loads((Path(__file__).parent / "data" / "squeezed_boid.json").read_text())
+
+
+def test_squeezed_boid_gets_a_safe_plan_when_the_slack_plans_fail():
+    p0, v0, t0, H, centre, nbs = _call(SQUEEZED_PLAN)
+    out = plan(p0, v0, t0=t0, centre=centre, params=SQUEEZED_PARAMS, neighbours=nbs,
+               horizon=H)
+    assert out.status == "slack", out.message
+    assert out.structure.startswith("safety-only:")
+    # safety and the limits, independently of the planner's own check: exact closest
+    # approach to every neighbour (polynomial roots) and the limits on a fine grid
+    margin, when, who = exact.safety_margin(out.trajectory, nbs, SQUEEZED_PARAMS.R)
+    assert margin >= -SAFETY_ATOL, (margin, when, who)
+    times = np.linspace(t0, t0 + H, 2001)
+    assert np.linalg.norm(out.trajectory.velocity(times), axis=-1).max() <= 2.0 + 1e-9
+    assert np.linalg.norm(out.trajectory.control(times), axis=-1).max() <= 5.0 + 1e-9
+    # the task is lost (the hard transcription has no solution either) ...
+    hard = _oracle(SQUEEZED_PLAN, SQUEEZED_PARAMS, n=40)
+    assert not hard.success
+    # ... and the plan is a feasible point of the safety-only problem, so it cannot be
+    # cheaper than that problem's optimum (beyond the transcription's error)
+    free = _oracle(SQUEEZED_PLAN, replace(SQUEEZED_PARAMS, D=100.0), n=40)
+    assert free.success
+    assert out.energy >= free.energy - 0.02 * free.energy
