@@ -32,6 +32,15 @@ method, through one of two small protocols:
   plans, and the executed motion of every boid is kept as polynomial pieces. A plan whose
   status is ``"infeasible"`` is not adopted: the boid keeps its previous plan.
 
+  The safety set covers one replanning period, but a plan lasts a whole horizon and is
+  kept while later plans fail. So before a plan is adopted it is checked exactly (the
+  *horizon check*) against the current plans of every boid that can come within ``2R`` of
+  it before the horizon ends (``|p_i - p_j| <= 2R + (s_i + s_j) H``, ``s`` the exact
+  largest speeds over the horizon); the boids it would meet are added to the safety set
+  and the boid plans again (at most :data:`HORIZON_ROUNDS` times). Every adopted plan is
+  therefore safe, over its horizon, against every plan adopted before it, as far as the
+  controller keeps safety against the neighbours it is given.
+
   Plans are stored as padded piece arrays with a version per boid, and what is derived from
   them is cached on the versions (see :class:`_Planning`), so the loop costs well under a
   millisecond per plan (``benchmarks/bench_flock.py``).
@@ -79,12 +88,17 @@ from .plan_store import (
     HERMITE_PIECES,
     Pieces,
     PlanStore,
+    Windows,
     concat_pieces,
     pieces_trajectory,
     segment_min,
     trajectory_pieces,
 )
 from .result import Event, FlockResult, pack_motions
+
+#: How many times a boid is planned again, with the boids its new plan would meet added to
+#: its safety set, before the plan is rejected (see :meth:`_Planning.replan`).
+HORIZON_ROUNDS: int = 2
 
 __all__ = [
     "POLICIES",
@@ -244,6 +258,9 @@ class _Planning:
         self._centre_nb = np.full((n, k), -1, dtype=np.int64)
         self._centre_ver = np.full((n, k), -1, dtype=np.int64)
         self.slack_total = 0.0
+        # largest speeds over [t, t + H] and positions at t, for the horizon check, made on
+        # first use at each planning instant t
+        self._speed_t, self._speed, self._where, self._tick = np.nan, np.zeros(n), p, 0.0
         self.rng = np.random.default_rng(config.seed + 1)
         self.priority = self.rng.permutation(n)
 
@@ -315,6 +332,7 @@ class _Planning:
                                                                        minlength=n))))
         self._safety: dict[int, np.ndarray] = {}
         self._p, self._v, self._acc = p, v, acc
+        self._tick = t
 
     def safety_set(self, i: int) -> np.ndarray:
         hit = self._safety.get(i)
@@ -326,7 +344,14 @@ class _Planning:
 
     def replan(self, batch: Sequence[int], t: float, reasons: dict[int, str],
                label: str = "", at_tick: bool = True) -> None:
-        """One batch of simultaneous plans: all see the plans from before the batch."""
+        """One batch of simultaneous plans: all see the plans from before the batch.
+
+        Every plan is adopted only after the horizon check (:meth:`horizon_conflicts`): a
+        boid whose new plan comes closer than ``2R`` to the current plan of a boid outside
+        its safety set (a later batch-mate's new plan included) is planned again with
+        those boids added, at most :data:`HORIZON_ROUNDS` times; a plan that still
+        conflicts is not adopted, like an infeasible one.
+        """
         rows = np.asarray(batch, dtype=np.int64)
         if at_tick:
             p0s, v0s = self._p[rows], self._v[rows]
@@ -334,42 +359,98 @@ class _Planning:
             p0s, v0s, _ = self.store.states(t, rows)
         centres = self.centres(rows, t)
         self.predictions(np.unique(np.concatenate([self.safety_set(i) for i in batch])), t)
-        new: dict[int, Pieces] = {}
         for q, i in enumerate(rows.tolist()):
-            others = [self._pred[j] for j in self.safety_set(i).tolist()]  # fresh: see above
-            result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
-                                          neighbours=others, horizon=self.H)
-            status = str(getattr(result, "status", "optimal"))
-            traj = getattr(result, "trajectory", None)
-            cost = getattr(result, "slack_cost", 0.0) or 0.0
-            self.rec.events.append(Event(t, i, "replan", f"{reasons.get(i, 'periodic')}; "
-                                                         f"status {status}{label}"))
-            if traj is None or status == "infeasible":
-                msg = str(getattr(result, "message", ""))
-                self.rec.events.append(Event(t, i, "infeasible", msg or status))
-                traj = None
-            elif cost > 0.0 or status == "slack":
-                self.slack_total += float(cost)
-                self.rec.events.append(Event(t, i, "slack", f"slack cost {float(cost)!r}"))
-            if traj is not None:
+            safety = self.safety_set(i)
+            others = [self._pred[j] for j in safety.tolist()]  # fresh: see above
+            added: list[int] = []
+            rejected = ""
+            for rnd in range(HORIZON_ROUNDS + 1):
+                result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
+                                              neighbours=others, horizon=self.H)
+                status = str(getattr(result, "status", "optimal"))
+                traj = getattr(result, "trajectory", None)
+                if traj is None or status == "infeasible":
+                    break
                 if abs(traj.t0 - t) > 1e3 * TIME_ATOL * (1.0 + abs(t)):
                     raise ValueError(f"controller returned a trajectory starting at "
                                      f"{traj.t0!r}, expected t0 = {t!r}")
-                new[i] = trajectory_pieces(traj)
+                pieces = trajectory_pieces(traj)
+                hit = self.horizon_conflicts(i, pieces, t, safety)
+                if not hit.size:
+                    break
+                if rnd == HORIZON_ROUNDS:
+                    status, traj = "infeasible", None
+                    rejected = (f"the plan still comes closer than 2R to boids {hit.tolist()} "
+                                f"outside its safety set after {HORIZON_ROUNDS} more plans")
+                    break
+                added += hit.tolist()
+                safety = np.union1d(safety, hit)
+                self._safety[i] = safety
+                self.predictions(hit, t)  # a batch-mate's new plan, if it is one
+                others = [self._pred[j] for j in safety.tolist()]
+            cost = getattr(result, "slack_cost", 0.0) or 0.0
+            more = f"; horizon check added {sorted(added)}" if added else ""
+            self.rec.events.append(Event(t, i, "replan", f"{reasons.get(i, 'periodic')}; "
+                                                         f"status {status}{label}{more}"))
+            if traj is None or status == "infeasible":
+                msg = rejected or str(getattr(result, "message", ""))
+                self.rec.events.append(Event(t, i, "infeasible", msg or status))
+            else:
+                if cost > 0.0 or status == "slack":
+                    self.slack_total += float(cost)
+                    self.rec.events.append(Event(t, i, "slack",
+                                                 f"slack cost {float(cost)!r}"))
+                self.adopt(i, pieces, t)
             self.last_plan[i] = t
             self.planned_seq[i] = self.seq
-        if new:
-            moved = np.array([i for i in new if t > self.start[i] + TIME_ATOL * (1.0 + t)],
-                             dtype=np.int64)
-            if moved.size:
-                done = self.store.windows(moved, self.start[moved], t).all_pieces()
-                for i, pc in zip(moved.tolist(), done, strict=True):
-                    self.segments[i].append(pc)
-        for i, pieces in new.items():
-            self.store.store(i, pieces)
-            self.start[i] = t
-            self.changed_seq[i] = self.seq
         self.seq += 1
+
+    def adopt(self, i: int, pieces: Pieces, t: float) -> None:
+        """Make ``pieces`` boid i's plan from ``t`` on (the executed part of the old one is
+        kept in ``segments``)."""
+        if t > self.start[i] + TIME_ATOL * (1.0 + t):
+            done = self.store.windows(np.array([i]), self.start[i], t).all_pieces()
+            self.segments[i].append(done[0])
+        self.store.store(i, pieces)
+        if self._speed_t == t:
+            self._speed[i] = self.store.max_speed(t, t + self.H, np.array([i]))[0]
+        self.start[i] = t
+        self.changed_seq[i] = self.seq
+
+    def horizon_conflicts(self, i: int, pieces: Pieces, t: float,
+                          safety: np.ndarray) -> np.ndarray:
+        """Boids outside ``safety`` whose current plans come closer than ``2R`` to boid
+        i's plan ``pieces`` on ``[t, t + H]`` (exact, polynomial roots).
+
+        The plan was checked only against ``safety``, the boids that can reach boid i
+        within one replanning period; a plan lasts a whole horizon and is kept when the
+        next plans fail, so it is checked here against every boid whose plan can come
+        within ``2R`` of it before the horizon ends: ``|p_i - p_j| <= 2R + (s_i + s_j) H``
+        with ``s`` the exact largest speeds over the horizon (boid i's new plan, the
+        others' current plans). Plans are compared as the predictions are, coasting past
+        their ends.
+        """
+        H, safe = self.H, 2.0 * self.config.R
+        if self._speed_t != t:  # once per planning instant (and adopted plans updated)
+            self._speed, self._speed_t = self.store.max_speed(t, t + H), t
+            self._where = self._p if t == self._tick else self.store.states(t)[0]
+        own = PlanStore(self._p[i: i + 1], self._v[i: i + 1])
+        own.store(0, pieces)
+        mine = own.windows(np.zeros(1, dtype=np.int64), t, t + H)
+        s_i = float(mine.max_speed()[0])
+        x0 = mine.coeffs[0, 0, 0]
+        gap = np.linalg.norm(self._where - x0, axis=1)
+        near = gap <= safe + (s_i + self._speed) * H
+        near[i] = False
+        near[safety] = False
+        cand = np.nonzero(near)[0]
+        if not cand.size:
+            return cand
+        both = Windows.stack([mine, self.store.windows(cand, t, t + H)])
+        members = np.stack((np.zeros(cand.size, dtype=np.int64),
+                            np.arange(1, cand.size + 1)), axis=1)
+        low, _ = both.combine(members, np.array([1.0, -1.0])).extremes()
+        return cand[low < (safe - CONTACT_ATOL) ** 2]
 
 
     # -- event trigger --------------------------------------------------------------------

@@ -242,6 +242,26 @@ class Windows:
         shifted = _shift_rows(rows, offset)
         return Windows(merged, np.einsum("s,gskwd->gkwd", weights, shifted))
 
+    def max_speed(self) -> np.ndarray:
+        """Exact largest ``|x'|`` of every row on ``[lo, hi]``: shape (G,)."""
+        c = self.coeffs
+        w = c.shape[2]
+        vel = c[:, :, 1:] * np.arange(1, w)[None, None, :, None] if w > 1 else c * 0.0
+        _, high = Windows(self.breaks, vel).extremes()
+        return np.sqrt(np.maximum(high, 0.0))
+
+    @staticmethod
+    def stack(parts: Sequence[Windows]) -> Windows:
+        """The rows of several Windows on the same ``[lo, hi]``, in order, as one."""
+        q = max(w.coeffs.shape[1] for w in parts)
+        width = max(w.coeffs.shape[2] for w in parts)
+        breaks, coeffs = [], []
+        for w in parts:
+            g, qw, ww, _ = w.coeffs.shape
+            breaks.append(np.pad(w.breaks, ((0, 0), (0, q - qw)), mode="edge"))
+            coeffs.append(np.pad(w.coeffs, ((0, 0), (0, q - qw), (0, width - ww), (0, 0))))
+        return Windows(np.concatenate(breaks), np.concatenate(coeffs))
+
     def extremes(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact smallest and largest ``|x|^2`` of every row on ``[lo, hi]``: (G,), (G,)."""
         g, q, w, d = self.coeffs.shape
@@ -317,14 +337,12 @@ class PlanStore:
         p, v = _horner(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
         return p, v, self.acc[rows, k]
 
-    def max_speed(self, lo: float, hi: float) -> np.ndarray:
-        """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""
-        win = self.windows(np.arange(self.breaks.shape[0]), lo, hi)
-        c = win.coeffs
-        w = c.shape[2]
-        vel = c[:, :, 1:] * np.arange(1, w)[None, None, :, None] if w > 1 else c * 0.0
-        _, high = Windows(win.breaks, vel).extremes()
-        return np.sqrt(np.maximum(high, 0.0))
+    def max_speed(self, lo: float, hi: float, rows: np.ndarray | None = None) -> np.ndarray:
+        """Exact largest speed on ``[lo, hi]`` along the plans of boids ``rows`` (default
+        all): shape (G,)."""
+        if rows is None:
+            rows = np.arange(self.breaks.shape[0])
+        return self.windows(rows, lo, hi).max_speed()
 
     def windows(self, rows: np.ndarray, lo, hi) -> Windows:
         """The plans of boids ``rows`` cut to ``[lo, hi]``, at or after their start.

@@ -307,3 +307,68 @@ def test_default_controller_is_the_hybrid_planner():
     assert res.config["controller"] == "HybridPlanner"
     assert res.metrics["collisions"] == 0
     assert len(res.events_of("replan")) == 3
+
+
+class DodgePlanner(CoastPlanner):
+    """Coasts unless the coast comes within 2R of a neighbour it is given; then a cubic that
+    ends the horizon 0.7 m to the left of the coast, at the same velocity."""
+
+    R = 0.25
+
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+        super().plan(p0, v0, t0=t0, centre=centre, neighbours=neighbours, horizon=horizon)
+        coast = Trajectory.coast(t0, t0 + horizon, p0, v0)
+        times = np.linspace(t0, t0 + horizon, 401)
+        x = coast.position(times)
+        if any(np.linalg.norm(nb.position(times) - x, axis=1).min() < 2 * self.R
+               for nb in neighbours):
+            left = np.array([-v0[1], v0[0]]) / np.linalg.norm(v0)
+            arc = Cubic.between(t0, p0, v0, t0 + horizon, x[-1] + 0.7 * left, v0)
+            return StubPlan(Trajectory([arc]))
+        return StubPlan(coast)
+
+
+def _head_on() -> FlockConfig:
+    # Boids 0 and 1 fly head-on along y = 0 and would meet at t = 3; each one's nearest
+    # neighbour (k = 1) is a boid flying beside it 1.5 m away, and they are 6 m apart, far
+    # beyond what either can cover in one replanning period: neither is in the other's
+    # safety set when they plan at t = 0.
+    p = np.array([[-3.0, 0.0], [3.0, 0.0], [-3.0, -1.5], [3.0, 1.5]])
+    v = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [-1.0, 0.0]])
+    return FlockConfig(n=4, k=1, R=0.25, D=3.0, horizon=4.0, replan_period=0.5, dt=0.25,
+                       duration=4.0, initial=(p, v), topology="fixed", policy="periodic")
+
+
+def test_horizon_check_replans_against_boids_the_plan_would_meet():
+    ctrl = DodgePlanner()
+    res = simulate(_head_on(), controller=ctrl)
+    first = [c for c in ctrl.calls if c["t0"] == 0.0 and c["p0"][0] == -3.0
+             and c["p0"][1] == 0.0]
+    # boid 0's first plan (a coast) runs into boid 1's coast at t = 3: planned again with
+    # boid 1 added, it dodges; boid 1's coast then clears boid 0's new plan
+    assert [len(c["neighbours"]) for c in first] == [1, 2]
+    detail = [e.detail for e in res.events_of("replan") if e.time == 0.0 and e.boid == 0]
+    assert detail == ["initial; status optimal; batch 0; horizon check added [1]"]
+    assert res.metrics["collisions"] == 0
+    assert res.metrics["min_distance"] >= 2 * 0.25 - 1e-9
+
+
+def test_horizon_check_trusts_the_controller_for_the_boids_it_was_given(monkeypatch):
+    # A controller that ignores its neighbours (the coast): boid 0's second plan at t = 0 is
+    # checked against boid 1 by the controller alone, and adopted; the crash happens and the
+    # exact metrics see it.
+    ctrl = CoastPlanner()
+    res = simulate(_head_on(), controller=ctrl)
+    first = [c for c in ctrl.calls if c["t0"] == 0.0 and c["p0"][0] == -3.0
+             and c["p0"][1] == 0.0]
+    assert [len(c["neighbours"]) for c in first] == [1, 2]
+    assert res.metrics["collisions"] >= 1
+    # with no extra plan allowed, the conflicting plan is rejected like an infeasible one
+    # and the boid keeps its previous plan (the initial coast)
+    monkeypatch.setattr(F, "HORIZON_ROUNDS", 0)
+    ctrl = CoastPlanner()
+    res = simulate(_head_on(), controller=ctrl)
+    assert len([c for c in ctrl.calls if c["t0"] == 0.0 and c["p0"][0] == -3.0
+                and c["p0"][1] == 0.0]) == 1
+    bad = [e for e in res.events_of("infeasible") if e.time == 0.0 and e.boid == 0]
+    assert len(bad) == 1 and "outside its safety set" in bad[0].detail
