@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 
 import numpy as np
 import pytest
@@ -121,40 +122,49 @@ def test_planner_sees_the_neighbours_latest_plans():
     cfg = dataclasses.replace(FlockConfig.default(), duration=3.0)
     ctl = Recording(cfg.params())
     res = simulate(cfg, controller=ctl)
-    replans = res.events_of("replan")  # one per call, in call order
-    assert len(replans) == len(ctl.calls) > cfg.n
+    replans = res.events_of("replan")  # one per planning of a boid, in call order
+    # The horizon check may plan a boid again at once, with more safety neighbours: the
+    # calls of one replan event are consecutive, for the same boid and instant.
+    groups: list[list] = []
+    for call in ctl.calls:
+        last = groups[-1][-1] if groups else None
+        if last is not None and last[0] == call[0] and np.array_equal(last[1], call[1]):
+            groups[-1].append(call)
+        else:
+            groups.append([call])
+    assert len(replans) == len(groups) > cfg.n
     p0, v0 = res.positions[0], res.velocities[0]
     plans: list = [None] * cfg.n  # latest adopted plan of every boid (None: initial coast)
-    pending = []
     worst = 0.0
-    for q, ((t0, p, centre, others, out), ev) in enumerate(zip(ctl.calls, replans,
-                                                               strict=True)):
-        i, s = ev.boid, int(np.argmin(np.abs(res.times - t0)))
-        ts = np.linspace(t0, t0 + cfg.horizon, 33)
+    for group, ev in zip(groups, replans, strict=True):
+        added = re.search(r"horizon check added \[([0-9, ]*)\]", ev.detail)
+        extra = {int(x) for x in added.group(1).split(",")} if added else set()
+        assert (len(group) > 1) == bool(extra)
+        for r, (t0, p, centre, others, _) in enumerate(group):
+            i, s = ev.boid, int(np.argmin(np.abs(res.times - t0)))
+            ts = np.linspace(t0, t0 + cfg.horizon, 33)
 
-        def latest(j, ts=ts, t0=t0):
-            if plans[j] is None:
-                return p0[j] + np.outer(ts, v0[j])
-            return plans[j].extended(t0 + cfg.horizon).position(ts)
+            def latest(j, ts=ts, t0=t0):
+                if plans[j] is None:
+                    return p0[j] + np.outer(ts, v0[j])
+                return plans[j].extended(t0 + cfg.horizon).position(ts)
 
-        np.testing.assert_array_equal(p, res.positions[s, i])
-        expect = np.mean([latest(j) for j in res.neighbours[s, i]], axis=0)
-        worst = max(worst, float(np.max(np.abs(centre.position(ts) - expect))))
-        # every boid that can come within 2R in one period at the speeds of the instant is a
-        # safety neighbour
-        speed = np.linalg.norm(res.velocities[s], axis=1)
-        reach = 2.0 * cfg.R + (speed + speed[i]) * cfg.replan_period
-        given = {j for j in range(cfg.n) for o in others
-                 if np.allclose(o.position(ts), latest(j), atol=1e-9)}
-        near = np.linalg.norm(res.positions[s] - p, axis=1) <= reach
-        required = (set(np.nonzero(near)[0].tolist()) | set(res.neighbours[s, i].tolist()))
-        assert required - {i} <= given
-        if out.trajectory is not None and out.status != "infeasible":
-            pending.append((i, out.trajectory))
-        nxt = replans[q + 1] if q + 1 < len(replans) else None
-        if nxt is None or (nxt.time, nxt.detail.split(";")[-1]) != (ev.time,
-                                                                     ev.detail.split(";")[-1]):
-            for j, traj in pending:  # a batch's plans are adopted when the batch is done
-                plans[j] = traj
-            pending = []
+            np.testing.assert_array_equal(p, res.positions[s, i])
+            expect = np.mean([latest(j) for j in res.neighbours[s, i]], axis=0)
+            worst = max(worst, float(np.max(np.abs(centre.position(ts) - expect))))
+            # every boid that can come within 2R in one period at the speeds of the instant
+            # is a safety neighbour, and a plan made again has the boids its previous plan
+            # would have met as well
+            speed = np.linalg.norm(res.velocities[s], axis=1)
+            reach = 2.0 * cfg.R + (speed + speed[i]) * cfg.replan_period
+            given = {j for j in range(cfg.n) for o in others
+                     if np.allclose(o.position(ts), latest(j), atol=1e-9)}
+            near = np.linalg.norm(res.positions[s] - p, axis=1) <= reach
+            required = (set(np.nonzero(near)[0].tolist()) | set(res.neighbours[s, i].tolist()))
+            assert required - {i} <= given
+            if r == len(group) - 1:
+                assert extra <= given
+        out = group[-1][-1]
+        if out.trajectory is not None and "status infeasible" not in ev.detail:
+            plans[ev.boid] = out.trajectory  # adopted at once, before the next boid plans
     assert worst < 1e-9
