@@ -32,7 +32,8 @@ task radius is shrunk until the plan is feasible, which costs a little energy (m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -229,21 +230,86 @@ def _energy_scale(problem: Problem) -> float:
 
 @dataclass(slots=True)
 class _Solved:
+    """One finite problem solved; ``built`` and ``checks`` keep its plan and the plan's
+    checks (by ``task_from``) once made (:func:`_built`)."""
+
     points: list
     f: touch.Functionals
     sol: touch.Solution | None
     energy: float
+    built: tuple | None = None
+    checks: dict = field(default_factory=dict)
+
+
+#: Solved finite problems of the last few problems, by problem identity (each entry holds
+#: the problem, so its id is not reused while the entry lives).
+_SOLVED: OrderedDict = OrderedDict()
+_SOLVED_PROBLEMS = 8
+_SOLVED_PER_PROBLEM = 4096
+
+
+def _solved_memo(problem: Problem) -> dict:
+    """The finite problems of ``problem`` solved so far, by :func:`_solve_key`.
+
+    The exchange iterations of one plan repeat one another's rounds exactly: the side
+    search and the flipped sides start from the same points as the first iteration and
+    go the same way until the neighbour whose side differs is first touched, the secant
+    steps of a moved point return to a time already tried, and the slack scan plans the
+    same problem again and again. A solve is a deterministic function of its points, the
+    warm start and the radius scale, so a repeated one is looked up instead.
+    """
+    key = id(problem)
+    entry = _SOLVED.get(key)
+    if entry is not None and entry[0] is problem:
+        _SOLVED.move_to_end(key)
+        memo = entry[1]
+        if len(memo) > _SOLVED_PER_PROBLEM:
+            memo.clear()
+        return memo
+    memo: dict = {}
+    _SOLVED[key] = (problem, memo)
+    _SOLVED.move_to_end(key)
+    while len(_SOLVED) > _SOLVED_PROBLEMS:
+        _SOLVED.popitem(last=False)
+    return memo
+
+
+def _solve_key(points, mu0, nu0, radius_scale: float):
+    """Everything a solve depends on besides the problem, exactly (no rounding)."""
+    pts = tuple((p.kind, p.time, p.neighbour, p.left,
+                 None if p.normal is None else np.asarray(p.normal, dtype=float).tobytes())
+                for p in points)
+    warm = None if mu0 is None else (mu0.tobytes(), nu0.tobytes())
+    return radius_scale, pts, warm
 
 
 def _solve(problem: Problem, points, warm: dict | None, radius_scale: float = 1.0) -> _Solved:
+    mu0, nu0 = _warm_vectors(points, warm)
+    memo = _solved_memo(problem)
+    key = _solve_key(points, mu0, nu0, radius_scale)
+    s = memo.get(key)
+    if s is not None:
+        return s
     f, where = _functionals(problem, points)
     if f.n == 0:
-        return _Solved(list(points), f, None, 0.0)
-    G = touch.gram(f)
-    rows = _rows(problem, points, f, where, G, radius_scale)
-    mu0, nu0 = _warm_vectors(points, warm)
-    sol = touch.solve(G, rows, mu0, nu0, _energy_scale(problem))
-    return _Solved(list(points), f, sol, sol.energy)
+        s = _Solved(list(points), f, None, 0.0)
+    else:
+        G = touch.gram(f)
+        rows = _rows(problem, points, f, where, G, radius_scale)
+        sol = touch.solve(G, rows, mu0, nu0, _energy_scale(problem))
+        s = _Solved(list(points), f, sol, sol.energy)
+    memo[key] = s
+    return s
+
+
+def _built(problem: Problem, s: _Solved, task_from: float | None):
+    """``(pieces, arcs, check)`` of the plan of ``s``, made once per solve (and check)."""
+    if s.built is None:
+        s.built = _build(problem, s)
+    chk = s.checks.get(task_from)
+    if chk is None:
+        chk = s.checks[task_from] = check(problem, s.built[0], task_from=task_from)
+    return s.built[0], s.built[1], chk
 
 
 def _build(problem: Problem, s: _Solved):
@@ -709,8 +775,7 @@ def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, u
     s = _solve(problem, points, warm)
     for _ in range(TOUCH_MAX_ROUNDS):
         rounds += 1
-        pieces, arcs = _build(problem, s)
-        chk = check(problem, pieces, task_from=task_from)
+        pieces, arcs, chk = _built(problem, s, task_from)
         if (s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces):
             return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points),
                                            False, False, False, True, rounds))
@@ -789,8 +854,7 @@ def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, u
             break
         s = _solve(problem, points, warm)
     if not use_task:
-        pieces, arcs = _build(problem, s)
-        chk = check(problem, pieces, task_from=task_from)
+        pieces, arcs, chk = _built(problem, s, task_from)
         bad = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
         ok = not bad and not _violations(problem, chk, use_safety, False)
         return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok,
@@ -817,8 +881,7 @@ def _overshoot(problem: Problem, chk: Check, use_safety: bool) -> float:
 def _shrink(problem: Problem, s: _Solved, use_safety: bool, task_from, rounds) -> TouchSet:
     """Shrink the task radius (and widen the safety radius) until the plan over the points is
     feasible: the fallback for an optimum that slides along one of the circles."""
-    pieces, arcs = _build(problem, s)
-    chk = check(problem, pieces, task_from=task_from)
+    pieces, arcs, chk = _built(problem, s, task_from)
     viol = _violations(problem, chk, use_safety)
     infeasible = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
     if not viol and not infeasible:
@@ -835,8 +898,7 @@ def _shrink(problem: Problem, s: _Solved, use_safety: bool, task_from, rounds) -
         rounds += 1
         scale *= 1.0 - max(0.6 * _overshoot(problem, chk, use_safety), 1e-9)
         s = _solve(problem, s.points, warm, scale)
-        pieces, arcs = _build(problem, s)
-        chk = check(problem, pieces, task_from=task_from)
+        pieces, arcs, chk = _built(problem, s, task_from)
         if s.sol is not None and s.sol.infeasible:
             break
         viol = _violations(problem, chk, use_safety)
