@@ -368,6 +368,11 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
                 continue
             for _ in range(10 if attempt < 2 else 40):
                 xn = np.maximum(x + t * step, 0.0)
+                if np.array_equal(xn, x):
+                    # The step has vanished in rounding. The trial would be this very
+                    # point, accepted, and every later iteration would repeat this one
+                    # until the stall test stops it: stop here with the same result.
+                    return Solution(lam, x[:mb], x[mb:], energy, False, q > cap)
                 trial = dual(xn[:mb], xn[mb:])
                 evals += 1
                 if trial[0] >= q + 1e-4 * float(proj @ (xn - x)) - 1e-14 * (1.0 + abs(q)):
