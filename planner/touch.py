@@ -241,7 +241,7 @@ class _Dual:
         rows = self.rows
         CbTm = rows.C_ball.T * mu
         A = self.G + CbTm @ rows.C_ball
-        A.flat[:: self.n + 1] += GRAM_RIDGE * float(np.max(self.dG + self.Cb2.T @ mu))
+        A.flat[:: self.n + 1] += GRAM_RIDGE * float((self.dG + self.Cb2.T @ mu).max())
         rhs = CbTm @ rows.w_ball
         if nu.shape[0]:
             rhs = rhs + rows.C_half.T @ (nu[:, None] * rows.n_half)
@@ -330,7 +330,7 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
         if np.all(np.abs(proj) <= tol):
             converged = True
             break
-        pg = float(np.max(np.abs(proj) / tol))
+        pg = float((np.abs(proj) / tol).max())
         history.append(pg)
         if evals >= DUAL_MAX_EVALS or (len(history) > DUAL_STALL and
                                        pg > 0.5 * history[-1 - DUAL_STALL]):
@@ -398,9 +398,9 @@ def _step_cap(x: np.ndarray, step: np.ndarray) -> float:
     pos = x[x > 0.0]
     if pos.shape[0] == 0:
         return 1.0
-    room = DUAL_STEP_GROWTH * np.maximum(x, float(np.mean(pos)))
+    room = DUAL_STEP_GROWTH * np.maximum(x, float(pos.mean()))
     with np.errstate(over="ignore", invalid="ignore"):
-        worst = float(np.max(np.abs(step) / room))
+        worst = float((np.abs(step) / room).max())
     if not np.isfinite(worst):
         return 0.0  # a step that is not finite (singular Newton system): no step
     return 1.0 if worst <= 1.0 else 1.0 / worst
