@@ -1005,15 +1005,18 @@ def merge_suites(suites: Sequence[dict]) -> dict:
 
 
 def _fill_seeds(earlier: dict, later: dict) -> dict:
-    """``later``, or ``earlier`` with the seeds it did not finish taken from ``later`` when
-    ``later`` ran nothing but such seeds (the wall time spent is the sum)."""
+    """``later``, or ``earlier`` joined with ``later``'s runs when ``later`` ran nothing but
+    seeds ``earlier`` did not finish (a slow cell run one seed, or a few, per process): the
+    seeds are then the union and the wall time spent is the sum."""
     done = {r["seed"] for r in earlier["runs"] if r["status"] == "ok"}
     ran = {r["seed"] for r in later["runs"]}
-    if not ran or ran & done or not ran <= set(earlier["seeds"]):
+    if not ran or ran & done:
         return later
     new = {r["seed"]: r for r in later["runs"]}
-    runs = [new.get(r["seed"], r) for r in earlier["runs"]]
-    return {**earlier, "runs": runs, "spent": earlier["spent"] + later["spent"]}
+    runs = [new.pop(r["seed"], r) for r in earlier["runs"]] + list(new.values())
+    return {**earlier, "seeds": sorted(set(earlier["seeds"]) | ran),
+            "runs": sorted(runs, key=lambda r: r["seed"]),
+            "spent": earlier["spent"] + later["spent"]}
 
 
 def render_markdown(results: dict, speed: dict | None = None,

@@ -120,6 +120,12 @@ def test_merge_fills_unfinished_seeds_from_a_later_run():
     again = cell([0], [{**ok, "summary": {"energy": 3.0}}], 1.0)
     (c,) = compare.merge_suites([suite(first), suite(again)])["cells"]
     assert c is again
+    # ... and a later cell of new seeds only is added to it: [0] then [1, 2] is [0, 1, 2].
+    two = cell([1, 2], [late1, {**late1, "seed": 2}], 4.0)
+    (c,) = compare.merge_suites([suite(again), suite(two)])["cells"]
+    assert c["seeds"] == [0, 1, 2] and [r["seed"] for r in c["runs"]] == [0, 1, 2]
+    assert [r["summary"]["energy"] for r in c["runs"]] == [3.0, 2.0, 2.0]
+    assert c["spent"] == 5.0
 
 
 # ----------------------------------------------------------------------------- the baselines
