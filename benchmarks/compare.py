@@ -977,7 +977,8 @@ def merge_suites(suites: Sequence[dict]) -> dict:
     """Merge results of several :func:`run_suite` calls (e.g. baselines and the planner run
     separately); a later cell of the same scenario and method replaces an earlier one,
     unless it ran only seeds the earlier cell did not finish: then its runs fill those
-    seeds in (a slow cell run one seed at a time, :func:`_fill_seeds`).
+    seeds in, or are added to the cell (a slow cell run a seed at a time,
+    :func:`_fill_seeds`).
 
     Every run keeps its own settings and environment (commit, load, date) under ``runs``.
     """
