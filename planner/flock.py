@@ -375,7 +375,7 @@ class _Planning:
                     raise ValueError(f"controller returned a trajectory starting at "
                                      f"{traj.t0!r}, expected t0 = {t!r}")
                 pieces = trajectory_pieces(traj)
-                hit = self.horizon_conflicts(i, pieces, t, safety)
+                hit, speed = self.horizon_conflicts(i, pieces, t, safety)
                 if not hit.size:
                     break
                 if rnd == HORIZON_ROUNDS:
@@ -400,27 +400,28 @@ class _Planning:
                     self.slack_total += float(cost)
                     self.rec.events.append(Event(t, i, "slack",
                                                  f"slack cost {float(cost)!r}"))
-                self.adopt(i, pieces, t)
+                self.adopt(i, pieces, t, speed)
             self.last_plan[i] = t
             self.planned_seq[i] = self.seq
         self.seq += 1
 
-    def adopt(self, i: int, pieces: Pieces, t: float) -> None:
+    def adopt(self, i: int, pieces: Pieces, t: float, speed: float) -> None:
         """Make ``pieces`` boid i's plan from ``t`` on (the executed part of the old one is
-        kept in ``segments``)."""
+        kept in ``segments``); ``speed`` is its largest speed over ``[t, t + H]``."""
         if t > self.start[i] + TIME_ATOL * (1.0 + t):
             done = self.store.windows(np.array([i]), self.start[i], t).all_pieces()
             self.segments[i].append(done[0])
         self.store.store(i, pieces)
         if self._speed_t == t:
-            self._speed[i] = self.store.max_speed(t, t + self.H, np.array([i]))[0]
+            self._speed[i] = speed
         self.start[i] = t
         self.changed_seq[i] = self.seq
 
     def horizon_conflicts(self, i: int, pieces: Pieces, t: float,
-                          safety: np.ndarray) -> np.ndarray:
+                          safety: np.ndarray) -> tuple[np.ndarray, float]:
         """Boids outside ``safety`` whose current plans come closer than ``2R`` to boid
-        i's plan ``pieces`` on ``[t, t + H]`` (exact, polynomial roots).
+        i's plan ``pieces`` on ``[t, t + H]`` (exact, polynomial roots), and the plan's
+        exact largest speed there.
 
         The plan was checked only against ``safety``, the boids that can reach boid i
         within one replanning period; a plan lasts a whole horizon and is kept when the
@@ -445,12 +446,12 @@ class _Planning:
         near[safety] = False
         cand = np.nonzero(near)[0]
         if not cand.size:
-            return cand
+            return cand, s_i
         both = Windows.stack([mine, self.store.windows(cand, t, t + H)])
         members = np.stack((np.zeros(cand.size, dtype=np.int64),
                             np.arange(1, cand.size + 1)), axis=1)
         low, _ = both.combine(members, np.array([1.0, -1.0])).extremes()
-        return cand[low < (safe - CONTACT_ATOL) ** 2]
+        return cand[low < (safe - CONTACT_ATOL) ** 2], s_i
 
 
     # -- event trigger --------------------------------------------------------------------

@@ -337,12 +337,9 @@ class PlanStore:
         p, v = _horner(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
         return p, v, self.acc[rows, k]
 
-    def max_speed(self, lo: float, hi: float, rows: np.ndarray | None = None) -> np.ndarray:
-        """Exact largest speed on ``[lo, hi]`` along the plans of boids ``rows`` (default
-        all): shape (G,)."""
-        if rows is None:
-            rows = np.arange(self.breaks.shape[0])
-        return self.windows(rows, lo, hi).max_speed()
+    def max_speed(self, lo: float, hi: float) -> np.ndarray:
+        """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""
+        return self.windows(np.arange(self.breaks.shape[0]), lo, hi).max_speed()
 
     def windows(self, rows: np.ndarray, lo, hi) -> Windows:
         """The plans of boids ``rows`` cut to ``[lo, hi]``, at or after their start.
