@@ -1132,9 +1132,10 @@ def render_markdown(results: dict, speed: dict | None = None,
         "alignment and spacing directly and keep their distance only through separation / "
         "repulsion terms, with no guarantee. Safety of a planned method holds against the "
         "predictions it plans with: a plan reported infeasible (no candidate keeps 2R from "
-        "every predicted neighbour) is executed with the largest margin found (the planner's "
-        "runs that collided had such plans; which plan caused each contact is not traced "
-        "here). The CBF-QP solves one small QP per boid per "
+        "every predicted neighbour) is not executed, the boid keeps its previous plan, and "
+        "every plan is checked over its whole horizon before it is adopted; the planner's "
+        "remaining contacts come from kept plans that ended while both boids' later plans "
+        "failed (docs/flock.md, known problems). The CBF-QP solves one small QP per boid per "
         "step; the hybrid planner plans a whole horizon per replan with exact constraint "
         "checks, which is where its compute cost comes from.", ""]
     return "\n".join(lines) + "\n"
