@@ -27,7 +27,12 @@ __all__ = ["PlanLike", "PlanningController", "ReactiveController", "HybridPlanne
 
 @runtime_checkable
 class PlanLike(Protocol):
-    """What the loop reads from a plan (``planner.Plan`` has all of it)."""
+    """What the loop reads from a plan (``planner.Plan`` has all of it).
+
+    A plan may also have ``safe_until`` (``planner.Plan.safe_until``): a plan with status
+    ``"partial"`` keeps safety only up to then, and the loop plans the boid again before
+    it. Without it, a plan that is not ``"infeasible"`` counts as safe over the horizon.
+    """
 
     trajectory: Trajectory | None
     status: str
@@ -88,7 +93,7 @@ class HybridPlanner:
             problem = prepare(p0, v0, t0=t0, centre=centre, params=self.params,
                               neighbours=neighbours, horizon=horizon)
             vf = pc.evaluate(problem.centre, problem.tf, 1)
-            out = solve_problem(replace(problem, terminal=(None, vf)))
+            out = solve_problem(replace(problem, terminal=(None, vf)), partial=False)
             if out.status == "optimal":
                 return out
             return solve_problem(problem)

@@ -20,8 +20,10 @@ returns the cheapest feasible one as a :class:`~planner.plans.Plan`:
 The cheapest feasible candidate wins. Coasting, the terminal touch and a touch-set plan
 without safety points are optima of relaxations, so when one of them is feasible the plan is
 certified globally optimal. If no candidate is feasible, the task constraint is softened
-(:mod:`planner.slack`, status ``"slack"``); safety is never relaxed (status
-``"infeasible"`` when even that fails).
+(:mod:`planner.slack`, status ``"slack"``); safety is never relaxed. When no plan keeps
+safety over the whole horizon, the same search runs on the first half of the horizon, the
+first quarter, ... (status ``"partial"``: safe up to ``Plan.safe_until``, coasting after
+it), and the status is ``"infeasible"`` only when even the shortest stretch fails.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from .plan_tolerances import (
     COINCIDENT_ATOL,
     MAX_SIDE_FLIPS,
     SAFETY_ATOL,
+    SHORT_HORIZON_HALVINGS,
     TANGENT_RTOL,
     TASK_ATOL,
 )
@@ -213,9 +216,13 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
 
 
 def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str,
-            message: str, certified: bool, slack_cost: float = 0.0) -> Plan:
+            message: str, certified: bool, slack_cost: float = 0.0,
+            safe_until: float | None = None) -> Plan:
+    if safe_until is None and status != "infeasible":
+        safe_until = problem.tf
     return Plan(cand.trajectory(), float(cand.energy), float(slack_cost), status, message,
-                summary_of(problem, cand.pieces, chk), certified, cand.structure)
+                summary_of(problem, cand.pieces, chk), certified, cand.structure,
+                None if safe_until is None else float(safe_until))
 
 
 def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
@@ -335,8 +342,9 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
     return feasible, rejected
 
 
-def solve_problem(problem: Problem) -> Plan:
-    """Plan for a validated :class:`Problem` (see :func:`plan`)."""
+def solve_problem(problem: Problem, *, partial: bool = True) -> Plan:
+    """Plan for a validated :class:`Problem` (see :func:`plan`); ``partial=False`` skips
+    the search over shorter stretches (:func:`_partial`)."""
     prm = problem.params
     g0, m0, task_lost, safety_lost = _initial_state(problem)
     if m0 < -SAFETY_ATOL or safety_lost:
@@ -367,6 +375,10 @@ def solve_problem(problem: Problem) -> Plan:
         return _finish(problem, cand, None, "slack",
                        f"{reason}: task constraint softened ({cand.structure}), slack cost "
                        f"{cost:.3g}, alpha = {prm.alpha:g}", False, cost)
+    if partial:
+        part = _partial(problem, reason)
+        if part is not None:
+            return part
     cand = _least_unsafe(problem, rejected)
     return _finish(problem, cand, None, "infeasible",
                    f"{reason}, and no candidate keeps safety and the limits against the "
@@ -410,6 +422,45 @@ def _safety_only(problem: Problem, rejected: list) -> tuple[cd.Candidate, Check,
     cand = cd.Candidate(f"safety-only:{cand.structure}", cand.arcs, cand.pieces, cand.energy,
                         False)
     return cand, chk, 0.5 * prm.alpha * slack.integral(problem, cand.pieces)
+
+
+def _shortened(problem: Problem, tf: float) -> Problem:
+    """The same boid and predictions on ``[t0, tf]``, free terminal state."""
+    parts = [(problem.grid, problem.refs[j]) for j in range(problem.refs.shape[0])]
+    return Problem.build(problem.t0, tf, problem.p0, problem.v0, parts, problem.params,
+                         None, _Names())
+
+
+def _partial(problem: Problem, reason: str) -> Plan | None:
+    """A plan that keeps safety and the limits over the first ``T / 2^m`` of the horizon
+    (``m = 1 .. SHORT_HORIZON_HALVINGS``, the longest stretch that has one), then coasts;
+    ``None`` when no stretch has one.
+
+    Each stretch is planned as a problem of its own (the whole search: hard candidates, the
+    slack plans, the safety-only search; a fixed terminal state is dropped, since the plan
+    no longer reaches ``tf``). The coast after the stretch is unchecked: the plan says
+    ``safe_until`` and its ``max_constraint`` is the exact summary over the whole horizon.
+    """
+    prm = problem.params
+    for m in range(1, SHORT_HORIZON_HALVINGS + 1):
+        th = problem.t0 + problem.horizon / 2.0**m
+        sub = solve_problem(_shortened(problem, th), partial=False)
+        if sub.status not in ("optimal", "slack"):
+            continue
+        arcs = sub.trajectory.arcs
+        last = arcs[-1]
+        pe, ve = last.position(last.t1), last.velocity(last.t1)
+        arcs = (*arcs, Coast._fast(last.t1, problem.tf, pe, ve))
+        pieces = pc.from_trajectory(sub.trajectory, problem.t0, problem.tf)
+        name = f"partial@{th - problem.t0:.3g}s:{sub.structure}"
+        cand = cd.Candidate(name, arcs, pieces, float(sub.energy), False)
+        cost = 0.5 * prm.alpha * slack.integral(problem, pieces)
+        return _finish(problem, cand, None, "partial",
+                       f"{reason}, and no plan keeps safety and the limits over the whole "
+                       f"horizon: this one keeps them over its first {th - problem.t0:.3g} s "
+                       f"(to t = {th:.6g}, {sub.structure}, {sub.status}), then coasts",
+                       False, cost, safe_until=th)
+    return None
 
 
 def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:

@@ -43,6 +43,7 @@ __all__ = [
     "GRAM_CACHE",
     "COINCIDENT_ATOL",
     "MAX_SIDE_FLIPS",
+    "SHORT_HORIZON_HALVINGS",
 ]
 
 #: A plan satisfies the task constraint when ``max g <= TASK_ATOL`` (m^2).
@@ -155,6 +156,11 @@ COINCIDENT_ATOL: float = 1e-12
 #: When a touch set against several neighbours fails, each of the first this many binding
 #: neighbours is also tried passed on its other side.
 MAX_SIDE_FLIPS: int = 3
+
+#: When no plan keeps safety over the whole horizon, the planner looks for one that keeps it
+#: over the first half, then the first quarter, ..., at most this many halvings (a
+#: ``"partial"`` plan, :mod:`planner.plans`); 3 stops at an eighth of the horizon.
+SHORT_HORIZON_HALVINGS: int = 3
 
 #: Neighbours whose pass sides :func:`planner.touchset.search_sides` tries on their other
 #: side, one at a time, when a touch-set plan is not certified.

@@ -13,10 +13,19 @@ Statuses
     right after a neighbourhood switch, or a boid on the circle moving outward); the task
     constraint is softened with the slack cost ``(alpha / 2) * integral of max(g, 0)`` and
     ``g`` is driven back to ``<= 0``. Safety and the limits still hold.
+``"partial"``
+    No candidate keeps safety and the limits over the whole horizon, but one does over a
+    first stretch ``[t0, safe_until]`` (the planner halves the horizon, at most
+    :data:`planner.plan_tolerances.SHORT_HORIZON_HALVINGS` times, and plans it as above with
+    the task softened); the trajectory coasts from ``safe_until`` to the end of the horizon.
+    Safety and the limits hold up to ``safe_until`` only: the boid must plan again before
+    then. This is the status of a boid boxed in by predictions it cannot escape for the
+    whole horizon (a crowd whose predicted plans sweep through every place it can reach).
 ``"infeasible"``
-    No candidate keeps safety and the limits (e.g. a neighbour already closer than ``2R``
-    at ``t0``, or a collision no admissible control avoids). The trajectory is the
-    candidate with the smallest violation, so a simulation can go on; ``message`` says why.
+    No candidate keeps safety and the limits even over the shortest stretch (e.g. a
+    neighbour already closer than ``2R`` at ``t0``, or a collision no admissible control
+    avoids). The trajectory is the candidate with the smallest violation, so a simulation
+    can go on; ``message`` says why.
 """
 
 from __future__ import annotations
@@ -30,7 +39,7 @@ from primitives.trajectory import Trajectory
 __all__ = ["STATUSES", "ConstraintSummary", "Plan"]
 
 #: Every status a :class:`Plan` can have.
-STATUSES: tuple[str, ...] = ("optimal", "slack", "infeasible")
+STATUSES: tuple[str, ...] = ("optimal", "slack", "partial", "infeasible")
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,7 +102,12 @@ class Plan:
         The plan is provably the global optimum (see the module notes).
     structure : str
         Name of the candidate structure that won, e.g. ``"coast"``, ``"terminal-touch"``,
-        ``"touch-set[task]"``, ``"cubic>task-tracking"``.
+        ``"touch-set[task]"``, ``"cubic>task-tracking"``; ``"partial@0.5s:..."`` for a
+        partial plan (safe over its first 0.5 s, then the structure of that stretch).
+    safe_until : float or None
+        End of the stretch over which safety and the limits hold: ``tf`` for an optimal or
+        a slack plan, the end of the planned stretch for a partial one, ``None`` for an
+        infeasible one.
     max_constraint : ConstraintSummary
         Exact extreme constraint values along the plan (computed on first access when the
         planner did not need all of them to decide; the value is the same).
@@ -107,6 +121,7 @@ class Plan:
     summary: object = field(repr=False, default=None)
     certified: bool = False
     structure: str = ""
+    safe_until: float | None = None
     _cache: list = field(default_factory=list, repr=False, compare=False)
 
     @property
@@ -147,5 +162,6 @@ class Plan:
 
     @property
     def ok(self) -> bool:
-        """Safety and the limits hold (status ``"optimal"`` or ``"slack"``)."""
-        return self.status != "infeasible"
+        """Safety and the limits hold over the whole horizon (status ``"optimal"`` or
+        ``"slack"``)."""
+        return self.status in ("optimal", "slack")

@@ -12,6 +12,7 @@ from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, exact, junctions
 from primitives.tolerances import FEASIBILITY_ATOL
+from verification import exact as vexact
 
 finite = st.floats(-1.5, 1.5, allow_nan=False, allow_infinity=False)
 
@@ -238,3 +239,49 @@ def test_three_dimensions():
               params=Params(R=0.1, D=1.0))
     assert pl.status == "optimal" and pl.trajectory.dim == 3
     assert pl.max_constraint.task <= FEASIBILITY_ATOL
+
+
+# A boid at rest with |u| <= 0.4 can move at most 0.2 t^2 by time t. A neighbour closing
+# head-on at 2 m/s from x = x0 is at the boid's start at t = x0 / 2; when that is <= 1.58 s
+# every reachable place is then within 2R = 0.5 m of it, so no plan reaching that time is
+# safe. Before it, the neighbour is far enough for staying put to be safe.
+_BOXED_PARAMS = Params(R=0.25, D=1.0, u_max=0.4, horizon=2.0)
+_STILL = Trajectory([Coast(0.0, 2.0, np.zeros(2), np.zeros(2))])
+
+
+@pytest.mark.parametrize(("x0", "expect"), [(2.0, 0.5), (3.0, 1.0)])
+def test_boxed_in_boid_gets_a_plan_safe_over_the_longest_stretch_that_has_one(x0, expect):
+    # x0 = 2: met at t = 1 (reach 0.2 m), so no stretch of 1 s or more is safe; over the
+    # first 0.5 s the neighbour stays >= 1 m away: the quarter, 0.5 s.
+    # x0 = 3: met at t = 1.5 (reach 0.45 m); at t = 1 it is still 1 m away: the half, 1 s.
+    nb = Trajectory([Coast(0.0, 2.0, np.array([x0, 0.0]), np.array([-2.0, 0.0]))])
+    pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_BOXED_PARAMS,
+              neighbours=[nb])
+    assert pl.status == "partial" and not pl.ok, pl.message
+    assert pl.safe_until == pytest.approx(expect)
+    assert pl.structure.startswith(f"partial@{expect:g}s:")
+    assert f"first {expect:g} s" in pl.message
+    assert pl.trajectory.t0 == 0.0 and pl.trajectory.t1 == pytest.approx(2.0)
+    # safe and within the limits up to safe_until (exact closest approach), not after
+    margin, _, _ = vexact.safety_margin(pl.trajectory, [nb], _BOXED_PARAMS.R, 0.0,
+                                        pl.safe_until)
+    assert margin >= -FEASIBILITY_ATOL
+    assert pl.max_constraint.safety < 0.0  # over the whole horizon: it cannot be kept
+    times = np.linspace(0.0, 2.0, 2001)
+    assert np.linalg.norm(pl.trajectory.control(times), axis=-1).max() <= 0.4 + 1e-9
+    # after safe_until the plan coasts
+    late = times[times > pl.safe_until + 1e-9]
+    np.testing.assert_allclose(pl.trajectory.control(late), 0.0, atol=1e-12)
+
+
+def test_boid_boxed_in_from_the_start_is_infeasible():
+    # Contact at t = 0.09 s, before the shortest stretch (an eighth of 2 s) ends.
+    nb = Trajectory([Coast(0.0, 2.0, np.array([1.4, 0.0]), np.array([-10.0, 0.0]))])
+    pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_BOXED_PARAMS,
+              neighbours=[nb])
+    assert pl.status == "infeasible" and pl.safe_until is None
+
+
+def test_full_plans_are_safe_until_the_horizon_ends():
+    pl = plan([0.0, 0.0], [0.1, 0.0], t0=0.5, centre=_STILL, params=_BOXED_PARAMS)
+    assert pl.status == "optimal" and pl.ok and pl.safe_until == pytest.approx(2.5)
