@@ -30,16 +30,21 @@ method, through one of two small protocols:
   ``[0, replan_period)``; boids due at the same instant plan one after the other in a
   seeded priority order). States advance exactly along the piecewise-polynomial
   plans, and the executed motion of every boid is kept as polynomial pieces. A plan whose
-  status is ``"infeasible"`` is not adopted: the boid keeps its previous plan.
+  status is ``"infeasible"`` is not adopted: the boid keeps its previous plan. A
+  ``"partial"`` plan (safe only up to its ``safe_until``, :mod:`planner.plans`) is
+  adopted, and the boid plans again at the last sample not after ``safe_until`` at the
+  latest (reason ``"expiring"``); so does a boid whose plan's horizon is about to end
+  while its later plans failed.
 
   The safety set covers one replanning period, but a plan lasts a whole horizon and is
   kept while later plans fail. So before a plan is adopted it is checked exactly (the
   *horizon check*) against the current plans of every boid that can come within ``2R`` of
   it before the horizon ends (``|p_i - p_j| <= 2R + (s_i + s_j) H``, ``s`` the exact
-  largest speeds over the horizon); the boids it would meet are added to the safety set
-  and the boid plans again (at most :data:`HORIZON_ROUNDS` times). Every adopted plan is
-  therefore safe, over its horizon, against every plan adopted before it, as far as the
-  controller keeps safety against the neighbours it is given.
+  largest speeds over the horizon; a partial plan is checked up to its ``safe_until``);
+  the boids it would meet are added to the safety set and the boid plans again (at most
+  :data:`HORIZON_ROUNDS` times). Every adopted plan is therefore safe, over its horizon
+  (its checked stretch), against every plan adopted before it, as far as the controller
+  keeps safety against the neighbours it is given.
 
   Plans are stored as padded piece arrays with a version per boid, and what is derived from
   them is cached on the versions (see :class:`_Planning`), so the loop costs well under a
@@ -247,6 +252,7 @@ class _Planning:
         self.start = np.zeros(n)  # when the current plan began to be executed
         self.segments: list[list[Pieces]] = [[] for _ in range(n)]
         self.last_plan = np.full(n, -np.inf)  # time of the latest plan
+        self.safe_until = np.full(n, np.inf)  # end of the checked stretch of the plan
         self.planned_seq = np.full(n, -1)  # batch number of the latest plan of each boid
         self.changed_seq = np.full(n, -1)  # batch number of the latest new trajectory
         self.seq = 0
@@ -375,7 +381,9 @@ class _Planning:
                     raise ValueError(f"controller returned a trajectory starting at "
                                      f"{traj.t0!r}, expected t0 = {t!r}")
                 pieces = trajectory_pieces(traj)
-                hit, speed = self.horizon_conflicts(i, pieces, t, safety)
+                until = getattr(result, "safe_until", None)
+                until = t + self.H if until is None else min(float(until), t + self.H)
+                hit, speed = self.horizon_conflicts(i, pieces, t, safety, until)
                 if not hit.size:
                     break
                 if rnd == HORIZON_ROUNDS:
@@ -400,28 +408,31 @@ class _Planning:
                     self.slack_total += float(cost)
                     self.rec.events.append(Event(t, i, "slack",
                                                  f"slack cost {float(cost)!r}"))
-                self.adopt(i, pieces, t, speed)
+                self.adopt(i, pieces, t, speed, until)
             self.last_plan[i] = t
             self.planned_seq[i] = self.seq
         self.seq += 1
 
-    def adopt(self, i: int, pieces: Pieces, t: float, speed: float) -> None:
+    def adopt(self, i: int, pieces: Pieces, t: float, speed: float,
+              until: float | None = None) -> None:
         """Make ``pieces`` boid i's plan from ``t`` on (the executed part of the old one is
-        kept in ``segments``); ``speed`` is its largest speed over ``[t, t + H]``."""
+        kept in ``segments``); ``speed`` is its largest speed over ``[t, t + H]``, ``until``
+        the end of its checked stretch (``t + H`` when not given)."""
         if t > self.start[i] + TIME_ATOL * (1.0 + t):
             done = self.store.windows(np.array([i]), self.start[i], t).all_pieces()
             self.segments[i].append(done[0])
         self.store.store(i, pieces)
+        self.safe_until[i] = t + self.H if until is None else until
         if self._speed_t == t:
             self._speed[i] = speed
         self.start[i] = t
         self.changed_seq[i] = self.seq
 
-    def horizon_conflicts(self, i: int, pieces: Pieces, t: float,
-                          safety: np.ndarray) -> tuple[np.ndarray, float]:
+    def horizon_conflicts(self, i: int, pieces: Pieces, t: float, safety: np.ndarray,
+                          until: float | None = None) -> tuple[np.ndarray, float]:
         """Boids outside ``safety`` whose current plans come closer than ``2R`` to boid
-        i's plan ``pieces`` on ``[t, t + H]`` (exact, polynomial roots), and the plan's
-        exact largest speed there.
+        i's plan ``pieces`` on ``[t, until]`` (``until`` defaults to ``t + H``; exact,
+        polynomial roots), and the plan's exact largest speed over ``[t, t + H]``.
 
         The plan was checked only against ``safety``, the boids that can reach boid i
         within one replanning period; a plan lasts a whole horizon and is kept when the
@@ -447,7 +458,10 @@ class _Planning:
         cand = np.nonzero(near)[0]
         if not cand.size:
             return cand, s_i
-        both = Windows.stack([mine, self.store.windows(cand, t, t + H)])
+        end = t + H if until is None else until
+        if end < t + H:
+            mine = own.windows(np.zeros(1, dtype=np.int64), t, end)
+        both = Windows.stack([mine, self.store.windows(cand, t, end)])
         members = np.stack((np.zeros(cand.size, dtype=np.int64),
                             np.arange(1, cand.size + 1)), axis=1)
         low, _ = both.combine(members, np.array([1.0, -1.0])).extremes()
@@ -564,6 +578,9 @@ def _run_planning(config, controller, rec: _Recorder, p, v, tick):
             if not asynchronous:
                 for i in np.nonzero(eng.last_plan + P <= t + eps)[0]:
                     reasons[int(i)] = "periodic"
+            # the checked stretch of the plan ends before the next sample: plan now
+            for i in np.nonzero(eng.safe_until < float(times[s + 1]) - eps)[0]:
+                reasons.setdefault(int(i), "expiring")
             if config.policy == "event":
                 for i in np.nonzero(switched)[0]:
                     reasons.setdefault(int(i), "switch")

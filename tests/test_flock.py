@@ -372,3 +372,42 @@ def test_horizon_check_trusts_the_controller_for_the_boids_it_was_given(monkeypa
                 and c["p0"][1] == 0.0]) == 1
     bad = [e for e in res.events_of("infeasible") if e.time == 0.0 and e.boid == 0]
     assert len(bad) == 1 and "outside its safety set" in bad[0].detail
+
+
+@dataclass
+class PartialPlan(StubPlan):
+    safe_until: float | None = None
+
+
+class PartialCoastPlanner(CoastPlanner):
+    """Coasts, and says the coast is safe only over its first ``stretch`` seconds."""
+
+    def __init__(self, stretch):
+        super().__init__()
+        self.stretch = stretch
+
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+        out = super().plan(p0, v0, t0=t0, centre=centre, neighbours=neighbours,
+                           horizon=horizon)
+        return PartialPlan(out.trajectory, status="partial", safe_until=t0 + self.stretch)
+
+
+def test_partial_plans_are_checked_to_safe_until_and_replanned_before_it_ends():
+    # Boids 0 and 1 coast into each other at t = 3. A plan safe over its first 1 s is
+    # horizon-checked over that second only, so the coming crash adds nobody (checked over
+    # the whole horizon it adds boid 1: test_horizon_check_trusts_the_controller_...).
+    ctrl = PartialCoastPlanner(1.0)
+    res = simulate(_head_on(), controller=ctrl)
+    first = [c for c in ctrl.calls if c["t0"] == 0.0 and c["p0"][0] == -3.0
+             and c["p0"][1] == 0.0]
+    assert [len(c["neighbours"]) for c in first] == [1]
+    reasons = {e.detail.split(";")[0] for e in res.events_of("replan")}
+    assert reasons == {"initial", "periodic"}  # replanned every 0.5 s < 1 s anyway
+    # Safe over 0.3 s only: the boids plan again at the last sample (every 0.25 s) before
+    # the stretch ends instead of waiting for the period (0.5 s).
+    res = simulate(_head_on(), controller=PartialCoastPlanner(0.3))
+    times = sorted({e.time for e in res.events_of("replan") if e.boid == 0})
+    np.testing.assert_allclose(times, np.arange(0.0, 4.0, 0.25))
+    why = [e.detail.split(";")[0] for e in res.events_of("replan")
+           if e.boid == 0 and e.time == 0.25]
+    assert why == ["expiring"]
