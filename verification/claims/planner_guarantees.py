@@ -36,7 +36,8 @@ FEASIBLE_STATEMENT = (
     "For every planning problem whose constraints hold at t0 (pairs >= 2R apart, "
     "g(t0) < 0, |v0| < v_max when a limit is set), the returned plan starts at (p0, v0) at "
     "t0 and, unless its status is 'infeasible': never comes closer than 2R to any other "
-    "boid (exact minimum of |p - p_j|^2 - 4R^2 >= -SAFETY_ATOL), keeps |v| <= v_max and "
+    "boid over [safe_from, safe_until] (the whole horizon unless the status is 'partial') "
+    "(exact minimum of |p - p_j|^2 - 4R^2 >= -SAFETY_ATOL), keeps |v| <= v_max and "
     "|u| <= u_max (exact extrema, relative 1e-9), and with status 'optimal' keeps "
     "g <= FEASIBILITY_ATOL over the whole horizon.")
 
@@ -48,7 +49,8 @@ SUMMARY_STATEMENT = (
 
 SAFE_STATEMENT = (
     "For planning problems in which the boid heads for a neighbour's path, every plan with "
-    "status other than 'infeasible' keeps |p - p_j| >= 2R for all t in [t0, tf], checked "
+    "status other than 'infeasible' keeps |p - p_j| >= 2R for all t in [safe_from, "
+    "safe_until] ([t0, tf] unless the status is 'partial'), checked "
     "exactly by polynomial roots (verification.exact.safety_margin, >= -SAFETY_ATOL); the "
     "tests cross-check the same minimum with shapely.")
 
@@ -68,7 +70,12 @@ UNCERTIFIED_STATEMENT = (
 
 
 def _others_margin(plan, case):
-    return safety_margin(plan.trajectory, case.others, case.params["R"], plan.t0, plan.tf)
+    """Exact smallest safety margin over the stretch the plan says is safe,
+    ``[safe_from, safe_until]`` (the whole horizon unless the status is 'partial' or
+    'separating'; the whole horizon when the plan does not say)."""
+    t_from = plan.t0 if getattr(plan, "safe_from", None) is None else plan.safe_from
+    t_until = plan.tf if getattr(plan, "safe_until", None) is None else plan.safe_until
+    return safety_margin(plan.trajectory, case.others, case.params["R"], t_from, t_until)
 
 
 def check_feasible(case: PlanningCase) -> Outcome:
