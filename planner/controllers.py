@@ -93,7 +93,8 @@ class HybridPlanner:
             problem = prepare(p0, v0, t0=t0, centre=centre, params=self.params,
                               neighbours=neighbours, horizon=horizon)
             vf = pc.evaluate(problem.centre, problem.tf, 1)
-            out = solve_problem(replace(problem, terminal=(None, vf)), partial=False)
+            out = solve_problem(replace(problem, terminal=(None, vf)), partial=False,
+                                separate=False)
             if out.status == "optimal":
                 return out
             return solve_problem(problem)

@@ -34,7 +34,8 @@ method, through one of two small protocols:
   ``"partial"`` plan (safe only up to its ``safe_until``, :mod:`planner.plans`) is
   adopted, and the boid plans again at the last sample not after ``safe_until`` at the
   latest (reason ``"expiring"``); so does a boid whose plan's horizon is about to end
-  while its later plans failed.
+  while its later plans failed. A ``"separating"`` plan (a boid already in contact pushed
+  apart, :mod:`planner.separation`) is adopted too.
 
   The safety set covers one replanning period, but a plan lasts a whole horizon and is
   kept while later plans fail. So before a plan is adopted it is checked exactly (the

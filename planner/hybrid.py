@@ -40,7 +40,7 @@ from primitives.trajectory import Trajectory
 
 from . import candidates as cd
 from . import pieces as pc
-from . import slack
+from . import separation, slack
 from .feasibility import Check, Problem, check, summary_of
 from .params import Params
 from .plan_tolerances import (
@@ -217,12 +217,14 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
 
 def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str,
             message: str, certified: bool, slack_cost: float = 0.0,
-            safe_until: float | None = None) -> Plan:
-    if safe_until is None and status != "infeasible":
-        safe_until = problem.tf
+            safe_until: float | None = None, safe_from: float | None = None) -> Plan:
+    if status != "infeasible":
+        safe_until = problem.tf if safe_until is None else safe_until
+        safe_from = problem.t0 if safe_from is None else safe_from
     return Plan(cand.trajectory(), float(cand.energy), float(slack_cost), status, message,
                 summary_of(problem, cand.pieces, chk), certified, cand.structure,
-                None if safe_until is None else float(safe_until))
+                None if safe_until is None else float(safe_until),
+                None if safe_from is None else float(safe_from))
 
 
 def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
@@ -342,17 +344,24 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
     return feasible, rejected
 
 
-def solve_problem(problem: Problem, *, partial: bool = True) -> Plan:
+def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = True) -> Plan:
     """Plan for a validated :class:`Problem` (see :func:`plan`); ``partial=False`` skips
-    the search over shorter stretches (:func:`_partial`)."""
+    the search over shorter stretches (:func:`_partial`), ``separate=False`` the separating
+    plan when safety is lost at ``t0`` (:func:`_separating`)."""
     prm = problem.params
     g0, m0, task_lost, safety_lost = _initial_state(problem)
     if m0 < -SAFETY_ATOL or safety_lost:
-        cand = cd.coast(problem) if problem.terminal is None else cd.boundary_bvp(problem)
         why = ("a neighbour is already closer than 2R at t0" if m0 < -SAFETY_ATOL else
                "a neighbour is at 2R at t0 and closing in")
+        why = f"{why} (margin {m0:.3g} m^2); no plan can be safe"
+        if separate:
+            sep = _separating(problem, why)
+            if sep is not None:
+                return sep
+        cand = cd.coast(problem) if problem.terminal is None else cd.boundary_bvp(problem)
         return _finish(problem, cand, None, "infeasible",
-                       f"{why} (margin {m0:.3g} m^2); no plan can be safe", False)
+                       why + ("" if not separate else ", and no push of the ladder separates "
+                              "the boid within the limits"), False)
     rejected: list = []
     if g0 <= TASK_ATOL and not task_lost:
         feasible, rejected = _hard_candidates(problem)
@@ -461,6 +470,32 @@ def _partial(problem: Problem, reason: str) -> Plan | None:
                        f"(to t = {th:.6g}, {sub.structure}, {sub.status}), then coasts",
                        False, cost, safe_until=th)
     return None
+
+
+def _separating(problem: Problem, why: str) -> Plan | None:
+    """The separating plan (:mod:`planner.separation`) against the neighbours closer than
+    ``2R + `` tolerance at ``t0``, status ``"separating"``; ``None`` when there is none."""
+    r2 = 4.0 * problem.params.R ** 2
+    gaps = _start_gaps(problem)[1:]
+    offenders = [j for j, g in enumerate(gaps) if g - r2 < SAFETY_ATOL]
+    sep = separation.separate(problem, offenders,
+                              lambda sub: solve_problem(sub, separate=False))
+    if sep is None:
+        return None
+    rest = sep.rest
+    arcs = (sep.push, *rest.trajectory.arcs)
+    traj = Trajectory(arcs)
+    pieces = pc.from_trajectory(traj, problem.t0, problem.tf)
+    energy = 0.5 * sep.magnitude ** 2 * sep.tau + float(rest.energy)
+    t1 = problem.t0 + sep.tau
+    name = f"separating@{sep.tau:.3g}s:{rest.structure}"
+    cand = cd.Candidate(name, arcs, pieces, energy, False)
+    cost = 0.5 * problem.params.alpha * slack.integral(problem, pieces)
+    return _finish(problem, cand, None, "separating",
+                   f"{why}: pushed away from neighbours {offenders} with |u| = "
+                   f"{sep.magnitude:.3g} for {sep.tau:.3g} s (at least 2R away at t = {t1:.6g}),"
+                   f" then {rest.structure} ({rest.status})", False, cost,
+                   safe_until=rest.safe_until, safe_from=t1)
 
 
 def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:

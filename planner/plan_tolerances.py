@@ -44,6 +44,7 @@ __all__ = [
     "COINCIDENT_ATOL",
     "MAX_SIDE_FLIPS",
     "SHORT_HORIZON_HALVINGS",
+    "SEPARATION_MARGIN",
 ]
 
 #: A plan satisfies the task constraint when ``max g <= TASK_ATOL`` (m^2).
@@ -161,6 +162,11 @@ MAX_SIDE_FLIPS: int = 3
 #: over the first half, then the first quarter, ..., at most this many halvings (a
 #: ``"partial"`` plan, :mod:`planner.plans`); 3 stops at an eighth of the horizon.
 SHORT_HORIZON_HALVINGS: int = 3
+
+#: A separating plan (:mod:`planner.separation`) pushes a boid that is already closer than
+#: ``2R`` to a neighbour until it is ``2R (1 + SEPARATION_MARGIN)`` away, so that the plan
+#: after the push does not start at ``2R`` and closing in.
+SEPARATION_MARGIN: float = 0.01
 
 #: Neighbours whose pass sides :func:`planner.touchset.search_sides` tries on their other
 #: side, one at a time, when a touch-set plan is not certified.

@@ -21,11 +21,19 @@ Statuses
     Safety and the limits hold up to ``safe_until`` only: the boid must plan again before
     then. This is the status of a boid boxed in by predictions it cannot escape for the
     whole horizon (a crowd whose predicted plans sweep through every place it can reach).
+``"separating"``
+    Safety is already lost at ``t0`` (a neighbour closer than ``2R``, or at ``2R`` and
+    closing in), so no plan is safe. The trajectory pushes the boid away from those
+    neighbours with a constant control until it is at least ``2R`` from each
+    (:mod:`planner.separation`), then follows an optimal, slack or partial plan of the
+    rest of the horizon. Safety and the limits hold from ``safe_from`` (the end of the
+    push) to ``safe_until``; the limits hold during the push too.
 ``"infeasible"``
     No candidate keeps safety and the limits even over the shortest stretch (e.g. a
-    neighbour already closer than ``2R`` at ``t0``, or a collision no admissible control
-    avoids). The trajectory is the candidate with the smallest violation, so a simulation
-    can go on; ``message`` says why.
+    collision no admissible control avoids, or a boid in contact that no push of the
+    ladder separates within the limits). The trajectory is the candidate with the
+    smallest violation (a coast when safety is lost at ``t0``), so a simulation can go
+    on; ``message`` says why.
 """
 
 from __future__ import annotations
@@ -39,7 +47,7 @@ from primitives.trajectory import Trajectory
 __all__ = ["STATUSES", "ConstraintSummary", "Plan"]
 
 #: Every status a :class:`Plan` can have.
-STATUSES: tuple[str, ...] = ("optimal", "slack", "partial", "infeasible")
+STATUSES: tuple[str, ...] = ("optimal", "slack", "partial", "separating", "infeasible")
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,11 +111,16 @@ class Plan:
     structure : str
         Name of the candidate structure that won, e.g. ``"coast"``, ``"terminal-touch"``,
         ``"touch-set[task]"``, ``"cubic>task-tracking"``; ``"partial@0.5s:..."`` for a
-        partial plan (safe over its first 0.5 s, then the structure of that stretch).
+        partial plan (safe over its first 0.5 s, then the structure of that stretch);
+        ``"separating@0.25s:..."`` for a separating one (a push of 0.25 s, then the
+        structure of the rest).
     safe_until : float or None
         End of the stretch over which safety and the limits hold: ``tf`` for an optimal or
-        a slack plan, the end of the planned stretch for a partial one, ``None`` for an
-        infeasible one.
+        a slack plan, the end of the planned stretch for a partial one (and for the rest of
+        a separating one), ``None`` for an infeasible one.
+    safe_from : float or None
+        Start of that stretch: ``t0``, except for a separating plan (the end of its push);
+        ``None`` for an infeasible plan.
     max_constraint : ConstraintSummary
         Exact extreme constraint values along the plan (computed on first access when the
         planner did not need all of them to decide; the value is the same).
@@ -122,6 +135,7 @@ class Plan:
     certified: bool = False
     structure: str = ""
     safe_until: float | None = None
+    safe_from: float | None = None
     _cache: list = field(default_factory=list, repr=False, compare=False)
 
     @property

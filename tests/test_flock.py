@@ -411,3 +411,23 @@ def test_partial_plans_are_checked_to_safe_until_and_replanned_before_it_ends():
     why = [e.detail.split(";")[0] for e in res.events_of("replan")
            if e.boid == 0 and e.time == 0.25]
     assert why == ["expiring"]
+
+
+def test_boids_that_start_in_contact_are_pushed_apart_and_stay_apart():
+    # Boids 0 and 1 start 0.3 m apart (2R = 0.5) and closing at 0.4 m/s: every plan of
+    # theirs would be infeasible, and keeping the previous plan (the initial coast) would
+    # drive them through each other. The separating plans push them apart.
+    p = np.array([[0.0, 0.0], [0.3, 0.0], [2.0, 0.5], [0.5, 1.2]])
+    v = np.array([[0.2, 0.0], [-0.2, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    cfg = FlockConfig(n=4, k=2, R=0.25, D=1.5, duration=3.0, initial=(p, v), u_max=5.0,
+                      v_max=2.0)
+    res = simulate(cfg)
+    first = [e for e in res.events_of("replan") if e.time == 0.0 and e.boid in (0, 1)]
+    assert len(first) == 2 and all("status separating" in e.detail for e in first)
+    assert not res.events_of("infeasible")
+    # one contact, the one they started in; from t = 1 s on every pair is >= 2R apart
+    # (exact smallest distance per sample interval)
+    assert res.metrics["collisions"] == 1 and res.metrics["min_distance_pair"] == [0, 1]
+    windows = np.asarray(res.metrics["window_min_distance"])
+    late = np.asarray(res.times[:-1]) >= 1.0 - 1e-9
+    assert windows[late].min() >= 2 * 0.25 - 1e-7

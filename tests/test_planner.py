@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from planner.hybrid import plan
 from planner.params import Params
+from planner.separation import push_direction
 from primitives import Coast, Cubic, Trajectory, exact, junctions
 from primitives.tolerances import FEASIBILITY_ATOL
 from verification import exact as vexact
@@ -188,12 +189,16 @@ def test_coincident_neighbour_is_rejected():
              neighbours=[nb])
 
 
-def test_neighbour_already_too_close_is_infeasible():
+def test_neighbour_already_too_close_gets_a_separating_plan():
     centre = Trajectory([Coast(0.0, 1.0, np.zeros(2), np.zeros(2))])
     nb = Trajectory([Coast(0.0, 1.0, np.array([0.25, 0.0]), np.zeros(2))])
     pl = plan([0.2, 0.0], [0.0, 0.0], t0=0.0, centre=centre, params=Params(R=0.1, D=1.0),
               neighbours=[nb])
-    assert pl.status == "infeasible" and not pl.ok and "2R" in pl.message
+    assert pl.status == "separating" and not pl.ok and "2R" in pl.message
+    # no limits: the shortest push of the ladder, an eighth of the horizon
+    assert pl.safe_from == pytest.approx(0.125) and pl.safe_until == pytest.approx(1.0)
+    margin, _, _ = vexact.safety_margin(pl.trajectory, [nb], 0.1, pl.safe_from, pl.safe_until)
+    assert margin >= -FEASIBILITY_ATOL
 
 
 def test_head_on_neighbour_is_avoided():
@@ -285,3 +290,50 @@ def test_boid_boxed_in_from_the_start_is_infeasible():
 def test_full_plans_are_safe_until_the_horizon_ends():
     pl = plan([0.0, 0.0], [0.1, 0.0], t0=0.5, centre=_STILL, params=_BOXED_PARAMS)
     assert pl.status == "optimal" and pl.ok and pl.safe_until == pytest.approx(2.5)
+
+
+_SEPARATE = Params(R=0.25, D=1.5, u_max=2.0, v_max=2.0, horizon=2.0)
+
+
+@pytest.mark.parametrize("gap, closing, tau", [(0.3, 0.4, 1.0), (0.5, 0.4, 0.5), (0.3, 0.0, 0.5)])
+def test_boid_in_contact_is_pushed_apart_then_plans_safely(gap, closing, tau):
+    # A neighbour `gap` ahead on the x axis (closer than 2R = 0.5, or at 2R) coming at
+    # `closing` m/s. Pushing straight back with |u| = a for tau puts it
+    # gap - closing * tau + a tau^2 / 2 away, so the push to 2R (1 + 1%) = 0.505 needs
+    # a = 2 (0.505 - gap + closing tau) / tau^2: (0.3, 0.4): 9.76, 3.24, 1.21 for
+    # tau = 0.25, 0.5, 1 -- the first within u_max = 2 is tau = 1; (0.5, 0.4): 3.36, 1.64
+    # -> 0.5; (0.3, 0): 6.56, 1.64 -> 0.5.
+    nb = Trajectory([Coast(0.0, 2.0, np.array([gap, 0.0]), np.array([-closing, 0.0]))])
+    pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_SEPARATE, neighbours=[nb])
+    assert pl.status == "separating" and not pl.ok, pl.message
+    assert pl.structure.startswith(f"separating@{tau:g}s:")
+    assert pl.safe_from == pytest.approx(tau) and pl.safe_until == pytest.approx(2.0)
+    a = 2.0 * (0.505 - gap + closing * tau) / tau**2
+    push = np.linspace(0.0, tau, 9)[:-1]
+    np.testing.assert_allclose(pl.trajectory.control(push), np.tile([-a, 0.0], (8, 1)),
+                               atol=1e-9)
+    # at least 2R apart from the end of the push on (exact closest approach), within the
+    # limits over the whole plan (exact extrema)
+    margin, _, _ = vexact.safety_margin(pl.trajectory, [nb], 0.25, pl.safe_from, 2.0)
+    assert margin >= -FEASIBILITY_ATOL
+    assert exact.control_extrema(pl.trajectory)[1].value <= 2.0 * (1 + 1e-9)
+    assert exact.speed_extrema(pl.trajectory)[1].value <= 2.0 * (1 + 1e-9)
+    energy = 0.5 * a**2 * tau
+    assert pl.energy >= energy - 1e-9
+
+
+def test_boid_in_contact_that_no_push_separates_is_infeasible():
+    # u_max = 0.1: the push of 1 s would need |u| = 1.21 (see above)
+    nb = Trajectory([Coast(0.0, 2.0, np.array([0.3, 0.0]), np.array([-0.4, 0.0]))])
+    prm = Params(R=0.25, D=1.5, u_max=0.1, horizon=2.0)
+    pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=prm, neighbours=[nb])
+    assert pl.status == "infeasible" and pl.safe_until is None and pl.safe_from is None
+    assert "no push" in pl.message
+
+
+def test_push_is_away_from_the_neighbours_or_from_the_closest_when_they_cancel():
+    np.testing.assert_allclose(push_direction(np.zeros(2), np.array([[1.0, 0.0], [0.0, 1.0]])),
+                               -np.ones(2) / np.sqrt(2.0))
+    # squeezed between two: the sum nearly cancels, so away from the closer one
+    np.testing.assert_allclose(push_direction(np.zeros(2), np.array([[0.3, 0.0], [-0.31, 0.0]])),
+                               [-1.0, 0.0])

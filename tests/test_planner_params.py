@@ -62,4 +62,4 @@ def test_constraint_summary_unpacks():
     s = ConstraintSummary(-0.1, 1.0, 0.2, 0.5, 3, 1.0, 0.0, 2.0, 0.0)
     g, m = s
     assert (g, m) == (-0.1, 0.2)
-    assert set(STATUSES) == {"optimal", "slack", "partial", "infeasible"}
+    assert set(STATUSES) == {"optimal", "slack", "partial", "separating", "infeasible"}
