@@ -97,7 +97,9 @@ from .plan_store import (
     Windows,
     concat_pieces,
     pieces_trajectory,
+    positions_along,
     segment_min,
+    speed_bound,
     trajectory_pieces,
 )
 from .result import Event, FlockResult, pack_motions
@@ -105,6 +107,12 @@ from .result import Event, FlockResult, pack_motions
 #: How many times a boid is planned again, with the boids its new plan would meet added to
 #: its safety set, before the plan is rejected (see :meth:`_Planning.replan`).
 HORIZON_ROUNDS: int = 2
+
+#: The horizon check's prefilter splits the horizon into this many windows: a boid can come
+#: within ``2R`` of the new plan in a window only if, at the window's start, it is within
+#: ``2R + (s_i + s_j) H / HORIZON_WINDOWS`` of it (``s`` the largest speeds over the
+#: horizon); only those boids are checked exactly (see :meth:`_Planning.horizon_conflicts`).
+HORIZON_WINDOWS: int = 8
 
 __all__ = [
     "POLICIES",
@@ -268,6 +276,8 @@ class _Planning:
         # largest speeds over [t, t + H] and positions at t, for the horizon check, made on
         # first use at each planning instant t
         self._speed_t, self._speed, self._where, self._tick = np.nan, np.zeros(n), p, 0.0
+        self._at = np.zeros((n, HORIZON_WINDOWS, p.shape[1]))  # positions at the windows
+        self._at_times = np.zeros(HORIZON_WINDOWS)
         self.rng = np.random.default_rng(config.seed + 1)
         self.priority = self.rng.permutation(n)
 
@@ -426,6 +436,7 @@ class _Planning:
         self.safe_until[i] = t + self.H if until is None else until
         if self._speed_t == t:
             self._speed[i] = speed
+            self._at[i] = self.store.positions(self._at_times, np.array([i]))[0]
         self.start[i] = t
         self.changed_seq[i] = self.seq
 
@@ -433,35 +444,44 @@ class _Planning:
                           until: float | None = None) -> tuple[np.ndarray, float]:
         """Boids outside ``safety`` whose current plans come closer than ``2R`` to boid
         i's plan ``pieces`` on ``[t, until]`` (``until`` defaults to ``t + H``; exact,
-        polynomial roots), and the plan's exact largest speed over ``[t, t + H]``.
+        polynomial roots), and a bound of the plan's largest speed
+        (:func:`planner.plan_store.speed_bound`).
 
         The plan was checked only against ``safety``, the boids that can reach boid i
         within one replanning period; a plan lasts a whole horizon and is kept when the
         next plans fail, so it is checked here against every boid whose plan can come
         within ``2R`` of it before the horizon ends: ``|p_i - p_j| <= 2R + (s_i + s_j) H``
-        with ``s`` the exact largest speeds over the horizon (boid i's new plan, the
-        others' current plans). Plans are compared as the predictions are, coasting past
+        with ``s`` the largest speeds over the horizon (a bound for boid i's new plan, the
+        exact value for the others' current plans), and then, window by window
+        (:data:`HORIZON_WINDOWS`), ``|p_i(t_k) - p_j(t_k)| <= 2R + (s_i + s_j) H / K`` at
+        some window start ``t_k``. Plans are compared as the predictions are, coasting past
         their ends.
         """
         H, safe = self.H, 2.0 * self.config.R
         if self._speed_t != t:  # once per planning instant (and adopted plans updated)
             self._speed, self._speed_t = self.store.max_speed(t, t + H), t
             self._where = self._p if t == self._tick else self.store.states(t)[0]
-        own = PlanStore(self._p[i: i + 1], self._v[i: i + 1])
-        own.store(0, pieces)
-        mine = own.windows(np.zeros(1, dtype=np.int64), t, t + H)
-        s_i = float(mine.max_speed()[0])
-        x0 = mine.coeffs[0, 0, 0]
-        gap = np.linalg.norm(self._where - x0, axis=1)
+            self._at_times = t + H * np.arange(HORIZON_WINDOWS) / HORIZON_WINDOWS
+            self._at = self.store.positions(self._at_times)
+        s_i = speed_bound(pieces)
+        gap = np.linalg.norm(self._where - self._where[i], axis=1)
         near = gap <= safe + (s_i + self._speed) * H
         near[i] = False
         near[safety] = False
         cand = np.nonzero(near)[0]
+        if cand.size:
+            # Window by window: a boid within 2R of the plan at some time of a window was,
+            # at the window's start, within 2R + (s_i + s_j) * (window length) of it.
+            at = positions_along(pieces, self._at_times)  # (K, d)
+            reach = safe + (s_i + self._speed[cand]) * (H / HORIZON_WINDOWS)
+            dist = np.linalg.norm(self._at[cand] - at[None], axis=2)  # (C, K)
+            cand = cand[np.any(dist <= reach[:, None], axis=1)]
         if not cand.size:
             return cand, s_i
+        own = PlanStore(self._p[i: i + 1], self._v[i: i + 1])
+        own.store(0, pieces)
         end = t + H if until is None else until
-        if end < t + H:
-            mine = own.windows(np.zeros(1, dtype=np.int64), t, end)
+        mine = own.windows(np.zeros(1, dtype=np.int64), t, end)
         both = Windows.stack([mine, self.store.windows(cand, t, end)])
         members = np.stack((np.zeros(cand.size, dtype=np.int64),
                             np.arange(1, cand.size + 1)), axis=1)

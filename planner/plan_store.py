@@ -115,6 +115,32 @@ def _horner(c: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, v
 
 
+def speed_bound(pieces: Pieces) -> float:
+    """An upper bound of the speed along ``pieces`` (breaks (M + 1,), coeffs (M, W, d)) and
+    the coast after them: on a piece of length ``h``, ``|v| <= sum_k k |c_k| h^(k - 1)``."""
+    b = np.asarray(pieces[0], dtype=float)
+    c = np.asarray(pieces[1], dtype=float)
+    w = c.shape[1]
+    if w < 2:
+        return 0.0
+    k = np.arange(1, w)
+    mag = np.sqrt(np.sum(c[:, 1:] ** 2, axis=2))  # (M, W - 1)
+    h = (b[1:] - b[:-1])[:, None]
+    return float(np.max(np.sum(k * mag * h ** (k - 1), axis=1)))
+
+
+def positions_along(pieces: Pieces, times: np.ndarray) -> np.ndarray:
+    """Positions along ``pieces`` at ``times (K,)``, none before the first break, coasting
+    past the last: shape (K, d)."""
+    b = np.asarray(pieces[0], dtype=float)
+    c = np.asarray(pieces[1], dtype=float)
+    m = c.shape[0]
+    k = np.clip(np.searchsorted(b, times, side="right") - 1, 0, m - 1)
+    tau = np.minimum(times, b[-1]) - b[k]
+    p, v = _horner(c[k], tau)
+    return p + v * np.maximum(times - b[-1], 0.0)[:, None]
+
+
 def _compact(b: np.ndarray, c: np.ndarray, tol: float) -> Pieces:
     """Drop pieces not longer than ``tol`` (a neighbour absorbs them; the polynomial is
     evaluated at most ``tol`` past its end) and trailing zero coefficients."""
@@ -336,6 +362,20 @@ class PlanStore:
         k = np.sum(b[:, 1:] <= t, axis=1)
         p, v = _horner(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
         return p, v, self.acc[rows, k]
+
+    def positions(self, times: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """Positions of boids ``rows`` at ``times (K,)`` (each at or after its plan's start):
+        shape (len(rows), K, d)."""
+        if rows is None:
+            rows = np.arange(self.breaks.shape[0])
+        b = self.breaks[rows]  # (R, M + 1)
+        k = np.sum(b[:, None, 1:] <= times[None, :, None], axis=2)  # (R, K)
+        c = self.coeffs[rows[:, None], k]  # (R, K, W, d)
+        tau = (times[None, :] - np.take_along_axis(b, k, axis=1))[..., None]
+        out = c[:, :, -1].copy()
+        for j in range(c.shape[2] - 2, -1, -1):
+            out = out * tau + c[:, :, j]
+        return out
 
     def max_speed(self, lo: float, hi: float) -> np.ndarray:
         """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""

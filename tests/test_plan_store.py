@@ -94,3 +94,38 @@ def test_store_windows_and_extremes_are_exact():
     assert low[0] == pytest.approx(d2.min(), abs=1e-8)
     assert high[0] == pytest.approx(d2.max(), abs=1e-8)
     assert low[0] <= d2.min() + 1e-12
+
+
+def _random_plan(seed):
+    rng = np.random.default_rng(seed)
+    arcs, t, p, v = [], 0.3, rng.normal(size=2), rng.normal(size=2)
+    for _ in range(3):
+        h = rng.uniform(0.1, 0.8)
+        arc = Cubic(t, t + h, p, v, rng.normal(size=2), rng.normal(size=2) * 3.0)
+        arcs.append(arc)
+        t, p, v = t + h, arc.position(t + h), arc.velocity(t + h)
+    return Trajectory(arcs)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_positions_along_pieces_match_the_trajectory_and_coast_past_its_end(seed):
+    traj = _random_plan(seed)
+    pieces = ps.trajectory_pieces(traj)
+    inside = np.linspace(traj.t0, traj.t1, 23)
+    np.testing.assert_allclose(ps.positions_along(pieces, inside), traj.position(inside),
+                               atol=1e-12)
+    late = traj.t1 + np.array([0.0, 0.5, 2.0])
+    coast = traj.position(traj.t1) + np.outer(late - traj.t1, traj.velocity(traj.t1))
+    np.testing.assert_allclose(ps.positions_along(pieces, late), coast, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_speed_bound_is_at_least_the_exact_largest_speed(seed):
+    from primitives import exact
+
+    traj = _random_plan(seed)
+    top = exact.speed_extrema(traj)[1].value
+    bound = ps.speed_bound(ps.trajectory_pieces(traj))
+    assert top <= bound * (1 + 1e-12)
+    coast = Trajectory.coast(0.0, 1.0, np.zeros(2), np.array([3.0, 4.0]))
+    assert ps.speed_bound(ps.trajectory_pieces(coast)) == pytest.approx(5.0)
