@@ -88,6 +88,14 @@ class Problem:
         cg, ng = allc[0], allc[1:]
         return cls(t0, tf, p0, v0, pc.Pieces(grid, cg), params, terminal, grid, cg, ng, allc)
 
+    def restricted(self, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, *,
+                   keep: list[int] | None = None, terminal=None) -> Problem:
+        """The same predictions on ``[t0, tf]`` (inside this horizon) from the state
+        ``(p0, v0)``; with ``keep`` only those neighbours (indices into ``neighbours``)."""
+        rows = range(self.refs.shape[0]) if keep is None else [0] + [1 + j for j in keep]
+        parts = [(self.grid, self.refs[r]) for r in rows]
+        return Problem.build(t0, tf, p0, v0, parts, self.params, terminal)
+
     @property
     def neighbours(self) -> tuple[pc.Pieces, ...]:
         out = self.memo.get("neighbours")

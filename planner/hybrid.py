@@ -433,13 +433,6 @@ def _safety_only(problem: Problem, rejected: list) -> tuple[cd.Candidate, Check,
     return cand, chk, 0.5 * prm.alpha * slack.integral(problem, cand.pieces)
 
 
-def _shortened(problem: Problem, tf: float) -> Problem:
-    """The same boid and predictions on ``[t0, tf]``, free terminal state."""
-    parts = [(problem.grid, problem.refs[j]) for j in range(problem.refs.shape[0])]
-    return Problem.build(problem.t0, tf, problem.p0, problem.v0, parts, problem.params,
-                         None, _Names())
-
-
 def _partial(problem: Problem, reason: str) -> Plan | None:
     """A plan that keeps safety and the limits over the first ``T / 2^m`` of the horizon
     (``m = 1 .. SHORT_HORIZON_HALVINGS``, the longest stretch that has one), then coasts;
@@ -453,7 +446,8 @@ def _partial(problem: Problem, reason: str) -> Plan | None:
     prm = problem.params
     for m in range(1, SHORT_HORIZON_HALVINGS + 1):
         th = problem.t0 + problem.horizon / 2.0**m
-        sub = solve_problem(_shortened(problem, th), partial=False)
+        sub = solve_problem(problem.restricted(problem.t0, th, problem.p0, problem.v0),
+                            partial=False)
         if sub.status not in ("optimal", "slack"):
             continue
         arcs = sub.trajectory.arcs

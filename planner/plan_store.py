@@ -371,11 +371,9 @@ class PlanStore:
         b = self.breaks[rows]  # (R, M + 1)
         k = np.sum(b[:, None, 1:] <= times[None, :, None], axis=2)  # (R, K)
         c = self.coeffs[rows[:, None], k]  # (R, K, W, d)
-        tau = (times[None, :] - np.take_along_axis(b, k, axis=1))[..., None]
-        out = c[:, :, -1].copy()
-        for j in range(c.shape[2] - 2, -1, -1):
-            out = out * tau + c[:, :, j]
-        return out
+        tau = times[None, :] - np.take_along_axis(b, k, axis=1)  # (R, K)
+        p, _ = _horner(c.reshape((-1,) + c.shape[2:]), tau.ravel())
+        return p.reshape(c.shape[:2] + (c.shape[3],))
 
     def max_speed(self, lo: float, hi: float) -> np.ndarray:
         """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""

@@ -78,16 +78,6 @@ def push_direction(p0: np.ndarray, offenders: np.ndarray) -> np.ndarray:
     return n / size
 
 
-def _sub_problem(problem: Problem, t_start: float, t_end: float, p: np.ndarray,
-                 v: np.ndarray, keep: list[int] | None = None) -> Problem:
-    """The same predictions on ``[t_start, t_end]`` from the state ``(p, v)``; with ``keep``
-    only those neighbours (indices into ``problem.neighbours``)."""
-    rows = range(problem.refs.shape[0]) if keep is None else [0] + [1 + j for j in keep]
-    parts = [(problem.grid, problem.refs[r]) for r in rows]
-    terminal = problem.terminal if t_end == problem.tf else None
-    return Problem.build(t_start, t_end, p, v, parts, problem.params, terminal)
-
-
 def separate(problem: Problem, offenders: list[int],
              solve: Callable[[Problem], object]) -> Separation | None:
     """The separating plan of ``problem`` against the neighbours ``offenders`` (indices into
@@ -97,7 +87,8 @@ def separate(problem: Problem, offenders: list[int],
     t0, T, p0, v0 = problem.t0, problem.horizon, problem.p0, problem.v0
     nbs = problem.neighbours
     n = push_direction(p0, np.stack([pc.evaluate(nbs[j], t0) for j in offenders]))
-    others = [j for j in range(len(nbs)) if j not in set(offenders)]
+    hit = set(offenders)
+    others = [j for j in range(len(nbs)) if j not in hit]
     target = 2.0 * prm.R * (1.0 + SEPARATION_MARGIN)
     zero = np.zeros_like(p0)
     for m in range(SHORT_HORIZON_HALVINGS, 0, -1):
@@ -114,11 +105,11 @@ def separate(problem: Problem, offenders: list[int],
                 prm.v_max * (1.0 + LIMIT_RTOL), float(np.linalg.norm(v0))):
             continue
         if others:
-            first = _sub_problem(problem, t0, t1, p0, v0, others)
+            first = problem.restricted(t0, t1, p0, v0, keep=others)
             if not check(first, pc.Pieces(np.array([t0, t1]), push.coeffs[None]),
                          exact=False).safety_ok:
                 continue
-        rest = solve(_sub_problem(problem, t1, problem.tf, p1, v1))
+        rest = solve(problem.restricted(t1, problem.tf, p1, v1, terminal=problem.terminal))
         if rest.status in ("optimal", "slack", "partial"):
             return Separation(push, tau, a, rest)
     return None

@@ -72,9 +72,9 @@ UNCERTIFIED_STATEMENT = (
 def _others_margin(plan, case):
     """Exact smallest safety margin over the stretch the plan says is safe,
     ``[safe_from, safe_until]`` (the whole horizon unless the status is 'partial' or
-    'separating'; the whole horizon when the plan does not say)."""
-    t_from = plan.t0 if getattr(plan, "safe_from", None) is None else plan.safe_from
-    t_until = plan.tf if getattr(plan, "safe_until", None) is None else plan.safe_until
+    'separating')."""
+    t_from = plan.t0 if plan.safe_from is None else plan.safe_from
+    t_until = plan.tf if plan.safe_until is None else plan.safe_until
     return safety_margin(plan.trajectory, case.others, case.params["R"], t_from, t_until)
 
 
