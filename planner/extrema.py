@@ -25,6 +25,7 @@ from math import comb
 
 import numpy as np
 
+from primitives.polynomial import bernstein_matrix
 from primitives.tolerances import ROOT_IMAG_RTOL
 
 __all__ = ["bernstein", "powers", "upper_bounds", "poly_values", "max_over", "min_over",
@@ -85,24 +86,13 @@ def _subdivided_bounds(b: np.ndarray, level: list, slack: list) -> tuple[list, l
     return settled, [bd if ok else -np.inf for bd, ok in zip(bound, settled, strict=True)]
 
 
-@cache
-def _bernstein_matrix(n: int) -> np.ndarray:
-    """``B[k, i] = C(k, i) / C(n - 1, i)`` for ``i <= k``: power (scaled) to Bernstein basis."""
-    deg = n - 1
-    B = np.zeros((n, n))
-    for k in range(n):
-        for i in range(k + 1):
-            B[k, i] = comb(k, i) / comb(deg, i)
-    return B.T.copy()  # right-multiply: (rows, n) @ B
-
-
 def bernstein(f: np.ndarray, h: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     """Bernstein coefficients of the rows of ``f (n, q)`` (ascending) on ``[0, h_r]``.
 
     ``scale`` is ``h[:, None] ** arange(q)`` (:func:`powers`) when the caller has it."""
     q = f.shape[1]
     scaled = f * (powers(h, q) if scale is None else scale)
-    return scaled @ _bernstein_matrix(q)
+    return scaled @ bernstein_matrix(q)
 
 
 def powers(h: np.ndarray, q: int) -> np.ndarray:

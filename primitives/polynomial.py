@@ -5,11 +5,13 @@ coefficients in local time, ``x(tau) = sum_k c[k] tau**k``; a *scalar polynomial
 array of ascending coefficients. Everything the planner and the verification need to know
 about constraints along polynomial motion (first crossing of a level, largest and smallest
 value, extrema of speed and control) is answered here with real polynomial roots, never by
-sampling.
+sampling. An interval on which a polynomial's Bernstein coefficients keep one sign has no
+root there (:func:`root_free`), and :func:`real_roots` skips the eigenvalues then.
 """
 
 from __future__ import annotations
 
+from functools import cache
 from math import comb
 
 import numpy as np
@@ -24,6 +26,8 @@ __all__ = [
     "taylor_shift",
     "dot",
     "real_roots",
+    "root_free",
+    "bernstein_matrix",
     "extrema",
     "first_crossing",
     "norm_extrema",
@@ -103,6 +107,64 @@ def _trim(c: np.ndarray) -> np.ndarray:
     return c[: keep[-1] + 1]
 
 
+@cache
+def bernstein_matrix(n: int) -> np.ndarray:
+    """``(n, n)`` matrix ``B`` taking the coefficients of a polynomial of degree ``n - 1`` on
+    ``[0, 1]`` (ascending) to its Bernstein coefficients: ``b = c @ B``, with
+    ``B[i, k] = C(k, i) / C(n - 1, i)`` for ``i <= k``. The Bernstein coefficients enclose
+    the polynomial's range on ``[0, 1]`` (the first and last are its end values). Read-only.
+    """
+    deg = n - 1
+    B = np.zeros((n, n))
+    for k in range(n):
+        for i in range(k + 1):
+            B[i, k] = comb(k, i) / comb(deg, i)
+    B.setflags(write=False)
+    return B
+
+
+@cache
+def _shift_parts(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Binomials ``C(k, j)`` (zero for ``j > k``) and exponents ``max(k - j, 0)``, ``(n, n)``
+    indexed ``[k, j]``: ``c @ (C * h**E)`` re-expands ``c`` at ``h`` (a Taylor shift)."""
+    k = np.arange(n)[:, None]
+    j = np.arange(n)[None, :]
+    C = np.array([[comb(a, b) if b <= a else 0 for b in range(n)] for a in range(n)],
+                 dtype=float)
+    E = np.maximum(k - j, 0).astype(float)
+    C.setflags(write=False)
+    E.setflags(write=False)
+    return C, E
+
+
+def root_free(c: np.ndarray, lo: float, hi: float) -> bool:
+    """Whether the scalar polynomial ``c`` provably has no real root in ``[lo, hi]``.
+
+    True when its Bernstein coefficients on ``[lo, hi]`` (widened by the pad of
+    :func:`real_roots`) all have one sign and clear zero by ``ROOT_RESIDUAL_RTOL`` times the
+    size of its terms: the polynomial is then bounded away from zero there (the Bernstein
+    coefficients enclose its range), so it has no root, simple or multiple, nor a near-double
+    root that :func:`real_roots` would keep. ``False`` says nothing (a root may or may not
+    be there). Costs a few small matrix products, far less than the eigenvalues.
+    """
+    c = np.asarray(c, dtype=float)
+    n = c.shape[0]
+    if n <= 1:
+        return bool(n == 0 or c[0] != 0.0)
+    pad = 1e-12 * (1.0 + abs(hi - lo))
+    a, h = lo - pad, (hi - lo) + 2.0 * pad
+    C, E = _shift_parts(n)
+    local = (c @ (C * a ** E)) * h ** E[:, 0]
+    b = (local @ bernstein_matrix(n)).tolist()
+    X = max(abs(a), abs(a + h))
+    size = 0.0  # sum_k |c_k| X^k: the size of c's terms anywhere on the interval
+    for ck in reversed(c.tolist()):
+        size = size * X + abs(ck)
+    size = max(size, sum(map(abs, local.tolist())))
+    margin = 2.0 * ROOT_RESIDUAL_RTOL * size
+    return min(b) > margin or max(b) < -margin
+
+
 def real_roots(c: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """Sorted real roots of the scalar polynomial ``c`` in the closed interval ``[lo, hi]``.
 
@@ -115,7 +177,7 @@ def real_roots(c: np.ndarray, lo: float, hi: float) -> np.ndarray:
     touches are found too, to about ``eps`` rather than ``sqrt(eps)``.
     """
     c = _trim(c)
-    if c.shape[0] <= 1:
+    if c.shape[0] <= 1 or root_free(c, lo, hi):
         return np.empty(0)
     z = np.roots(c[::-1])
     near = np.abs(z.imag) <= ROOT_NEAR_REAL_RTOL * (1.0 + np.abs(z))

@@ -62,3 +62,49 @@ def test_taylor_shift_and_dot():
     d2 = poly.distance_squared(c, np.zeros((1, 2)))
     np.testing.assert_allclose(poly.polyval(d2, t), np.sum(poly.polyval(c, t) ** 2, axis=1))
     assert poly.real_roots(np.zeros(3), 0.0, 1.0).size == 0
+
+
+@given(st.lists(reals(-3.0, 3.0), min_size=1, max_size=6), reals(-2.0, 2.0), reals(0.0, 3.0),
+       reals(-3.0, 3.0), st.booleans())
+def test_root_free_never_hides_a_root(rs, lo, width, lead, double):
+    """An interval ``root_free`` clears holds no root: planted roots (a double one too),
+    and every real root numpy's eigenvalue solver finds, lie outside it."""
+    if abs(lead) < 1e-3:
+        lead = 1.0
+    if double:
+        rs = rs + rs[:1]
+    c = from_roots(rs, lead)
+    hi = lo + width
+    if poly.root_free(c, lo, hi):
+        z = np.polynomial.polynomial.polyroots(c)
+        real = z.real[np.abs(z.imag) <= 1e-6 * (1 + np.abs(z))]
+        assert not np.any((real >= lo - 1e-9) & (real <= hi + 1e-9)), (rs, lo, hi)
+        assert not any(lo <= r <= hi for r in rs)
+        assert poly.real_roots(c, lo, hi).size == 0
+
+
+def test_root_free_decides_clear_cases_and_keeps_tangencies():
+    c = np.array([1.0, 0.0, 1.0])  # 1 + tau^2 > 0
+    assert poly.root_free(c, 0.0, 2.0)
+    assert poly.root_free(-c, 0.0, 2.0)
+    # inconclusive is allowed (the bound is loose on a wide interval), never wrong
+    assert poly.real_roots(c, -5.0, 5.0).size == 0
+    tangent = from_roots([0.4, 0.4])  # touches zero at 0.4 without a sign change
+    assert not poly.root_free(tangent, 0.0, 1.0)
+    assert poly.root_free(tangent, 0.5, 1.0)
+    assert np.allclose(poly.real_roots(tangent, 0.0, 1.0), 0.4, atol=1e-7)
+    # a root just outside the interval, within real_roots' end pad, is not cleared
+    edge = from_roots([1.0 + 1e-13])
+    assert not poly.root_free(edge, 0.0, 1.0)
+    assert poly.real_roots(edge, 0.0, 1.0).size == 1
+    assert poly.root_free(np.array([2.0]), 0.0, 1.0)
+    assert not poly.root_free(np.array([0.0]), 0.0, 1.0)
+
+
+def test_bernstein_coefficients_enclose_and_interpolate_the_ends():
+    c = np.array([0.3, -1.0, 2.0, -0.5])  # on [0, 1]
+    b = c @ poly.bernstein_matrix(4)
+    t = np.linspace(0.0, 1.0, 201)
+    v = poly.polyval(c, t)
+    assert b[0] == pytest.approx(v[0]) and b[-1] == pytest.approx(v[-1])
+    assert b.min() <= v.min() + 1e-12 and b.max() >= v.max() - 1e-12
