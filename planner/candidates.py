@@ -52,6 +52,8 @@ class Candidate:
     relaxation : bool
         The candidate is the optimum of a relaxation of Problem 1 (so, if feasible, the
         global optimum).
+    points : tuple of planner.touchset.Point
+        The active touch points of a touch-set candidate (empty for the others).
     """
 
     structure: str
@@ -59,6 +61,7 @@ class Candidate:
     pieces: pc.Pieces
     energy: float
     relaxation: bool = False
+    points: tuple = ()
 
     def trajectory(self) -> Trajectory:
         return Trajectory(self.arcs, _check=False)

@@ -50,6 +50,11 @@ class PlanningController(Protocol):
 
         ``centre`` is the predicted neighbourhood centre and ``neighbours`` the predicted
         motions of the boids it must keep ``2R`` away from, all over ``[t0, t0 + horizon]``.
+
+        A controller with a true ``warm_start`` attribute is also passed ``hint=``: the
+        ``touch_points`` of the boid's previous plan that lie ahead, each safety point's
+        ``neighbour`` re-indexed into ``neighbours`` (points of boids no longer there
+        dropped), or ``None`` for the boid's first plan.
         """
 
 
@@ -77,26 +82,33 @@ class HybridPlanner:
         that problem has no hard-feasible plan (status other than ``"optimal"``), the
         plan of Problem 1 is returned instead, so safety and the slack behave as in
         Problem 1.
+    warm_start : bool
+        Take ``hint=`` (the touch points of the boid's previous plan, mapped to this call's
+        neighbours by the loop) and start the touch-set search from it
+        (:func:`planner.hybrid.solve_problem`): replans are cheaper and keep passing each
+        neighbour on the same side. ``False`` plans every call from scratch.
     """
 
     params: Any
     terminal: str = "free"
+    warm_start: bool = True
 
     def __post_init__(self) -> None:
         if self.terminal not in TERMINALS:
             raise ValueError(f"terminal must be one of {', '.join(map(repr, TERMINALS))}, "
                              f"got {self.terminal!r}")
 
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon, hint=None):
         neighbours = tuple(neighbours)
+        hint = hint if self.warm_start else None
         if self.terminal == "centre-velocity":
             problem = prepare(p0, v0, t0=t0, centre=centre, params=self.params,
                               neighbours=neighbours, horizon=horizon)
             vf = pc.evaluate(problem.centre, problem.tf, 1)
             out = solve_problem(replace(problem, terminal=(None, vf)), partial=False,
-                                separate=False)
+                                separate=False, hint=hint)
             if out.status == "optimal":
                 return out
-            return solve_problem(problem)
+            return solve_problem(problem, hint=hint)
         return plan(p0, v0, t0=t0, centre=centre, params=self.params,
-                    neighbours=neighbours, horizon=horizon)
+                    neighbours=neighbours, horizon=horizon, hint=hint)

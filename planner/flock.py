@@ -64,6 +64,7 @@ method alike.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time as _time
 from collections.abc import Callable, Sequence
@@ -263,6 +264,9 @@ class _Planning:
         self.last_plan = np.full(n, -np.inf)  # time of the latest plan
         self.safe_until = np.full(n, np.inf)  # end of the checked stretch of the plan
         self.planned_seq = np.full(n, -1)  # batch number of the latest plan of each boid
+        # touch points of each boid's current plan, safety points naming boids (not indices)
+        self.hints: list[tuple | None] = [None] * n
+        self.warm = bool(getattr(controller, "warm_start", False))
         self.changed_seq = np.full(n, -1)  # batch number of the latest new trajectory
         self.seq = 0
         k = config.k
@@ -382,8 +386,9 @@ class _Planning:
             added: list[int] = []
             rejected = ""
             for rnd in range(HORIZON_ROUNDS + 1):
+                kw = {"hint": self.hint(i, safety)} if self.warm else {}
                 result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
-                                              neighbours=others, horizon=self.H)
+                                              neighbours=others, horizon=self.H, **kw)
                 status = str(getattr(result, "status", "optimal"))
                 traj = getattr(result, "trajectory", None)
                 if traj is None or status == "infeasible":
@@ -420,9 +425,36 @@ class _Planning:
                     self.rec.events.append(Event(t, i, "slack",
                                                  f"slack cost {float(cost)!r}"))
                 self.adopt(i, pieces, t, speed, until)
+                if self.warm:
+                    self.keep_hint(i, result, safety)
             self.last_plan[i] = t
             self.planned_seq[i] = self.seq
         self.seq += 1
+
+    def hint(self, i: int, safety: np.ndarray) -> tuple | None:
+        """Boid i's previous touch points for a plan against the boids ``safety`` (in that
+        order): safety points re-indexed, those of boids not in ``safety`` dropped."""
+        kept = self.hints[i]
+        if kept is None:
+            return None
+        index = {b: k for k, b in enumerate(safety.tolist())}
+        out = []
+        for p in kept:
+            if p.kind == "safety":
+                k = index.get(p.neighbour)
+                if k is None:
+                    continue
+                p = dataclasses.replace(p, neighbour=k)
+            out.append(p)
+        return tuple(out)
+
+    def keep_hint(self, i: int, result, safety: np.ndarray) -> None:
+        """Keep the touch points of boid i's adopted plan (``()`` when it has none), safety
+        points naming boids."""
+        pts = getattr(result, "touch_points", ())
+        ids = safety.tolist()
+        self.hints[i] = tuple(dataclasses.replace(p, neighbour=ids[p.neighbour])
+                              if p.kind == "safety" else p for p in pts)
 
     def adopt(self, i: int, pieces: Pieces, t: float, speed: float,
               until: float | None = None) -> None:
@@ -656,7 +688,8 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
     if not isinstance(config, FlockConfig):
         raise TypeError(f"config must be a FlockConfig, got {type(config).__name__}")
     if controller is None:
-        controller = HybridPlanner(config.params(), terminal=config.terminal)
+        controller = HybridPlanner(config.params(), terminal=config.terminal,
+                                   warm_start=config.warm_start)
     if isinstance(controller, PlanningController):
         runner = _run_planning
     elif isinstance(controller, ReactiveController):

@@ -101,6 +101,10 @@ class FlockConfig:
         ``v_i(t0 + T) = c_i'(t0 + T)``, the terminal position free; when that problem has no
         hard-feasible plan the boid plans Problem 1 instead (see
         :class:`planner.controllers.HybridPlanner`).
+    warm_start : bool
+        Start every replan's touch-set search from the touch points of the boid's previous
+        plan, passing each neighbour on the same side as before (see
+        :func:`planner.hybrid.solve_problem`); ``False`` plans every call from scratch.
     duration : float
         Simulated time (s).
     dt : float or None
@@ -135,6 +139,7 @@ class FlockConfig:
     order: str = "sequential"
     topology: str = "knn"
     terminal: str = "free"
+    warm_start: bool = True
     duration: float = 10.0
     dt: float | None = None
     seed: int = 0
@@ -165,6 +170,9 @@ class FlockConfig:
         set_(self, "order", _choice("order", self.order, ORDERS))
         set_(self, "topology", _choice("topology", self.topology, TOPOLOGIES))
         set_(self, "terminal", _choice("terminal", self.terminal, TERMINALS))
+        if not isinstance(self.warm_start, bool | np.bool_):
+            raise TypeError(f"warm_start must be True or False, got {self.warm_start!r}")
+        set_(self, "warm_start", bool(self.warm_start))
         set_(self, "seed", integer_at_least("seed", self.seed, 0))
         set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))
         set_(self, "speed_spread", _spread("speed_spread", self.speed_spread, INITIAL_SPEED))

@@ -46,6 +46,7 @@ from .params import Params
 from .plan_tolerances import (
     COINCIDENT_ATOL,
     MAX_SIDE_FLIPS,
+    MIN_TOUCH_DELAY,
     SAFETY_ATOL,
     SHORT_HORIZON_HALVINGS,
     TANGENT_RTOL,
@@ -54,7 +55,7 @@ from .plan_tolerances import (
 from .plans import Plan
 from .touchset import Point, plan_touch_set, terminal_points
 
-__all__ = ["plan", "prepare", "solve_problem"]
+__all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
 
 #: Arc types whose ``coeffs`` are the whole motion (one polynomial piece).
 _SINGLE_PIECE = (PolynomialArc, Cubic, Coast)
@@ -183,7 +184,8 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     return problem
 
 
-def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=None) -> Plan:
+def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=None,
+         hint=None) -> Plan:
     """Plan one boid over ``[t0, t0 + horizon]`` (Problem 1).
 
     Parameters
@@ -203,16 +205,67 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
     terminal : (p_f, v_f), optional
         Fixed terminal state at ``tf``; ``None`` is the paper's free terminal state;
         ``(None, v_f)`` fixes the terminal velocity alone (the terminal position free).
+    hint : sequence of planner.touchset.Point, optional
+        Touch points to start the touch-set search from, typically the ``touch_points`` of
+        the boid's previous plan with the safety points' neighbour indices mapped to this
+        call's ``neighbours`` (a model-predictive warm start, see :func:`solve_problem`).
+        Points outside ``(t0, tf]`` are dropped.
 
     Returns
     -------
     Plan
         ``trajectory`` over ``[t0, tf]``, exact energy, slack cost, status, message, arc
-        kinds and junctions, and the exact constraint extremes ``max_constraint``.
+        kinds and junctions, the exact constraint extremes ``max_constraint`` and the
+        active ``touch_points``.
     """
     problem = prepare(p0, v0, t0=t0, centre=centre, params=params, neighbours=neighbours,
                       horizon=horizon, terminal=terminal)
-    return solve_problem(problem)
+    return solve_problem(problem, hint=hint)
+
+
+#: Point kinds a hint may carry (the constraint touches; the terminal condition and the
+#: control knots are rebuilt by every plan).
+HINT_KINDS: tuple[str, ...] = ("task", "safety", "speed")
+
+
+def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
+    """The points of ``hint`` that can start this problem's touch-set search.
+
+    Raises on what cannot be a hint (not a :class:`~planner.touchset.Point`, an unknown
+    kind, a time that is not finite, a safety point naming no neighbour of the problem or
+    with a normal that is not a finite non-zero vector); drops, silently, the points
+    outside ``(t0 + MIN_TOUCH_DELAY, tf]`` (a previous plan's past). Safety normals are
+    normalised.
+    """
+    if hint is None:
+        return ()
+    out = []
+    lo = problem.t0 + MIN_TOUCH_DELAY
+    J = len(problem.neighbours)
+    d = problem.p0.shape[0]
+    for k, p in enumerate(hint):
+        if not isinstance(p, Point):
+            raise TypeError(f"hint[{k}] must be a planner.touchset.Point, got "
+                            f"{type(p).__name__}")
+        if p.kind not in HINT_KINDS:
+            raise ValueError(f"hint[{k}].kind must be one of {', '.join(map(repr, HINT_KINDS))}"
+                             f", got {p.kind!r}")
+        t = finite_scalar(f"hint[{k}].time", p.time)
+        if not lo < t <= problem.tf:
+            continue
+        if p.kind == "safety":
+            if not (isinstance(p.neighbour, (int, np.integer)) and 0 <= p.neighbour < J):
+                raise ValueError(f"hint[{k}].neighbour must index one of the {J} neighbours, "
+                                 f"got {p.neighbour!r}")
+            n = finite_array(f"hint[{k}].normal", p.normal, shape=(d,))
+            size = float(np.linalg.norm(n))
+            if not size > 0.0:
+                raise ValueError(f"hint[{k}].normal must be a non-zero vector, got {n!r}")
+            p = replace(p, time=t, neighbour=int(p.neighbour), normal=n / size)
+        else:
+            p = replace(p, time=t, neighbour=-1, normal=None)
+        out.append(p)
+    return tuple(sorted(out, key=lambda p: p.time))
 
 
 def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str,
@@ -224,7 +277,7 @@ def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str
     return Plan(cand.trajectory(), float(cand.energy), float(slack_cost), status, message,
                 summary_of(problem, cand.pieces, chk), certified, cand.structure,
                 None if safe_until is None else float(safe_until),
-                None if safe_from is None else float(safe_from))
+                None if safe_from is None else float(safe_from), cand.points)
 
 
 def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
@@ -260,7 +313,8 @@ def _touch_candidate(problem: Problem, ts) -> cd.Candidate:
     kinds = sorted({p.kind for p in ts.points})
     if kinds:
         name = "touch-set[" + ",".join(kinds) + "]"
-    return cd.Candidate(name, ts.arcs, ts.pieces, ts.energy, ts.certified)
+    return cd.Candidate(name, ts.arcs, ts.pieces, ts.energy, ts.certified,
+                        tuple(p for p in ts.points if p.kind in HINT_KINDS))
 
 
 def _deep(problem: Problem, point: Point) -> bool:
@@ -272,10 +326,12 @@ def _deep(problem: Problem, point: Point) -> bool:
     return float(np.linalg.norm(x - q)) < problem.params.R
 
 
-def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]], list]:
+def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = ()
+                     ) -> tuple[list[tuple[cd.Candidate, Check]], list]:
     """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
     (the check is ``None`` for a coast known infeasible from its end point when the
-    terminal touch won: it was not needed)."""
+    terminal touch won: it was not needed). ``hint``: points (:func:`hint_points`) to start
+    the touch-set search from, see :func:`solve_problem`."""
     feasible: list[tuple[cd.Candidate, Check]] = []
     rejected: list[tuple[cd.Candidate, Check]] = []
 
@@ -309,7 +365,19 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
         if consider(cd.boundary_bvp(problem)):
             return feasible, rejected
         initial = terminal_points(problem)
-    ts = plan_touch_set(problem, initial)
+    ts = None
+    if hint:
+        # Warm start: the hint's points, and its safety points' sides, with no side search.
+        # Kept only when the plan it leads to is feasible; else the search starts afresh.
+        normals = {}
+        for p in hint:
+            if p.kind == "safety":
+                normals.setdefault(p.neighbour, p.normal)
+        warm = plan_touch_set(problem, initial + hint, normals=normals or None, sides=False)
+        if warm.feasible:
+            ts = warm
+    if ts is None:
+        ts = plan_touch_set(problem, initial)
     tsc = _touch_candidate(problem, ts)
     consider(tsc, ts.check)
     if ts.feasible and ts.certified:
@@ -344,10 +412,27 @@ def _hard_candidates(problem: Problem) -> tuple[list[tuple[cd.Candidate, Check]]
     return feasible, rejected
 
 
-def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = True) -> Plan:
+def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = True,
+                  hint=None) -> Plan:
     """Plan for a validated :class:`Problem` (see :func:`plan`); ``partial=False`` skips
     the search over shorter stretches (:func:`_partial`), ``separate=False`` the separating
-    plan when safety is lost at ``t0`` (:func:`_separating`)."""
+    plan when safety is lost at ``t0`` (:func:`_separating`).
+
+    ``hint`` (see :func:`plan` and :func:`hint_points`) warm-starts the touch-set search:
+    the exchange iteration starts from the hinted points, passes each hinted neighbour on
+    the hinted side and does not search the other sides
+    (:func:`planner.touchset.search_sides`). That touch-set plan is kept when it is feasible
+    (exactly checked, like every candidate), and the search starts afresh when it is not.
+    The other candidates still compete with it as without a hint: the other side of a
+    neighbour the coast passes closer than ``R`` (either side may be the cheaper then), and
+    the tracking candidates. A hint therefore changes which feasible plan is found, never
+    whether it is feasible: with safety points the touch-set search is a local one (the side
+    of each neighbour is a guess), and keeping a replanned boid on the sides of its
+    previous plan is the usual model-predictive warm start. With task points only, the
+    result is the same certified optimum (the finite problems are relaxations whatever the
+    starting points).
+    """
+    hint = hint_points(problem, hint)
     prm = problem.params
     g0, m0, task_lost, safety_lost = _initial_state(problem)
     if m0 < -SAFETY_ATOL or safety_lost:
@@ -364,7 +449,7 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
                               "the boid within the limits"), False)
     rejected: list = []
     if g0 <= TASK_ATOL and not task_lost:
-        feasible, rejected = _hard_candidates(problem)
+        feasible, rejected = _hard_candidates(problem, hint)
         if feasible:
             cand, chk = feasible[0]
             cert = cand.relaxation

@@ -121,6 +121,11 @@ class Plan:
     safe_from : float or None
         Start of that stretch: ``t0``, except for a separating plan (the end of its push);
         ``None`` for an infeasible plan.
+    touch_points : tuple of planner.touchset.Point
+        The active touch points of a touch-set plan (times absolute, safety points naming
+        the neighbour by its index in the call's ``neighbours``); empty for the other
+        structures. Passed back as ``hint`` to the next plan of the same boid, they
+        warm-start its touch-set search (:func:`planner.plan`).
     max_constraint : ConstraintSummary
         Exact extreme constraint values along the plan (computed on first access when the
         planner did not need all of them to decide; the value is the same).
@@ -136,6 +141,7 @@ class Plan:
     structure: str = ""
     safe_until: float | None = None
     safe_from: float | None = None
+    touch_points: tuple = field(default=(), repr=False)
     _cache: list = field(default_factory=list, repr=False, compare=False)
 
     @property
