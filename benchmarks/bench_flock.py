@@ -10,7 +10,9 @@ default scenario with ``n = N`` (k, R, D, horizon, replanning and initial spread
   collisions along the motion, energies; measured by running it once more on the result);
 * ``loop``: the rest (sensing, predictions, centres, event checks, bookkeeping).
 
-Two controllers are measured: the hybrid planner (the real thing) and ``align``, a
+Three controllers are measured: the hybrid planner (the real thing, its replans
+warm-started from the boid's previous plan), the same planner without the warm start
+(``planner-cold``, at N = 10 and 100, for the ratio), and ``align``, a
 stand-in that costs almost nothing (one cubic to the predicted centre's velocity), so that
 the loop's own growth is visible at sizes the planner cannot reach. The growth exponent is
 the least-squares slope of log(time per simulated second) against log N, and the table
@@ -67,11 +69,12 @@ class Timed:
         self.inner = inner
         self.cpu = 0.0
         self.calls = 0
+        self.warm_start = bool(getattr(inner, "warm_start", False))
 
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon, **hint):
         start = time.process_time()
         out = self.inner.plan(p0, v0, t0=t0, centre=centre, neighbours=neighbours,
-                              horizon=horizon)
+                              horizon=horizon, **hint)
         self.cpu += time.process_time() - start
         self.calls += 1
         return out
@@ -80,7 +83,10 @@ class Timed:
 def measure(n: int, duration: float, kind: str) -> dict:
     """One timed run of the default scenario with ``n`` boids."""
     cfg = dataclasses.replace(FlockConfig.default(), n=n, duration=duration)
-    inner = HybridPlanner(cfg.params()) if kind == "planner" else Align()
+    if kind == "align":
+        inner = Align()
+    else:
+        inner = HybridPlanner(cfg.params(), warm_start=kind == "planner")
     ctl = Timed(inner)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     res = simulate(cfg, controller=ctl)
@@ -94,7 +100,8 @@ def measure(n: int, duration: float, kind: str) -> dict:
             "wall": wall * per, "cpu": cpu * per, "planner": ctl.cpu * per,
             "metrics": metrics * per, "loop": max(cpu - ctl.cpu - metrics, 0.0) * per,
             "loop_per_call_ms": 1e3 * max(cpu - ctl.cpu - metrics, 0.0) / max(ctl.calls, 1),
-            "collisions": res.metrics["collisions"]}
+            "collisions": res.metrics["collisions"],
+            "energy": float(np.mean(res.metrics["energy_per_boid"]))}
 
 
 def slope(rows: list[dict], key: str) -> float:
@@ -114,6 +121,15 @@ def report(rows: list[dict]) -> str:
                      f"{r['loop']:.3g} | {r['metrics']:.3g} | {r['loop_per_call_ms']:.3g} | "
                      f"{r['collisions']} |")
     lines.append("")
+    for r in rows:
+        cold = [c for c in rows if c["kind"] == "planner-cold" and c["n"] == r["n"]
+                and c["duration"] == r["duration"]]
+        if r["kind"] == "planner" and cold:
+            c = cold[0]
+            lines.append(f"warm start at N = {r['n']}: planner CPU per simulated s "
+                         f"{c['planner']:.3g} s cold / {r['planner']:.3g} s warm = "
+                         f"{c['planner'] / max(r['planner'], 1e-12):.2f}x; energy per boid "
+                         f"{c['energy']:.3g} cold, {r['energy']:.3g} warm")
     for kind in ("planner", "align"):
         sub = [r for r in rows if r["kind"] == kind]
         if len(sub) > 1:
@@ -146,18 +162,23 @@ def main(argv=None) -> int:
     parser.add_argument("--big", action="store_true", help="also N = 10000")
     args = parser.parse_args(argv)
     # simulated seconds per size: long enough for several replanning rounds
+    # (the first round of plans has no previous plans to warm-start from, so the warm start
+    # shows best over several rounds; "planner-cold" is the same planner without it)
     if args.quick:
         plan_sizes = {10: 2.0, 100: 1.0}
+        cold_sizes = {10: 2.0, 100: 1.0}
         align_sizes = {10: 2.0, 100: 1.0, 1000: 0.5}
     else:
-        plan_sizes = {10: 4.0, 100: 2.0, 1000: 1.0}
+        plan_sizes = {10: 4.0, 100: 2.0, 1000: 2.0}
+        cold_sizes = {10: 4.0, 100: 2.0}
         align_sizes = {10: 4.0, 100: 2.0, 1000: 2.0}
     if args.big:
         plan_sizes[10000] = 0.5
         align_sizes[10000] = 1.0
     measure(10, 0.5, "planner")  # warm up: one-off kernel generation and imports
     rows = []
-    for kind, sizes in (("planner", plan_sizes), ("align", align_sizes)):
+    for kind, sizes in (("planner", plan_sizes), ("planner-cold", cold_sizes),
+                        ("align", align_sizes)):
         for n, duration in sizes.items():
             rows.append(measure(n, duration, kind))
             r = rows[-1]
