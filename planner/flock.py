@@ -65,6 +65,7 @@ method alike.
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import sys
 import time as _time
 from collections.abc import Callable, Sequence
@@ -134,6 +135,59 @@ __all__ = [
     "HybridPlanner",
     "simulate",
 ]
+
+
+# ---------------------------------------------------------------------------------------
+# parallel plans of one batch
+# ---------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, slots=True)
+class _Planned:
+    """What the loop reads of a plan (:class:`PlanLike`), as a worker sends it back."""
+
+    trajectory: Trajectory | None
+    status: str
+    slack_cost: float
+    message: str
+    safe_until: float | None
+    touch_points: tuple
+
+
+_WORKER_CONTROLLER = None
+
+
+def _init_worker(controller) -> None:
+    global _WORKER_CONTROLLER
+    _WORKER_CONTROLLER = controller
+
+
+def _plan_call(call) -> _Planned:
+    """One controller call in a worker: ``call = (p0, v0, t0, centre, neighbours, horizon,
+    hint_kw)``."""
+    p0, v0, t0, centre, others, horizon, kw = call
+    r = _WORKER_CONTROLLER.plan(p0, v0, t0=t0, centre=centre, neighbours=others,
+                                horizon=horizon, **kw)
+    return _Planned(getattr(r, "trajectory", None), str(getattr(r, "status", "optimal")),
+                    float(getattr(r, "slack_cost", 0.0) or 0.0),
+                    str(getattr(r, "message", "")), getattr(r, "safe_until", None),
+                    tuple(getattr(r, "touch_points", ())))
+
+
+class _Workers:
+    """A pool of ``n`` processes, each with its own copy of the controller (forked where the
+    platform can, so nothing but the calls and plans is pickled)."""
+
+    def __init__(self, controller, n: int):
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+        self.n = n
+        self.pool = ctx.Pool(n, initializer=_init_worker, initargs=(controller,))
+
+    def map(self, calls: list) -> list[_Planned]:
+        return self.pool.map(_plan_call, calls, chunksize=max(1, len(calls) // (4 * self.n)))
+
+    def close(self) -> None:
+        self.pool.close()
+        self.pool.join()
 
 
 # ---------------------------------------------------------------------------------------
@@ -267,6 +321,7 @@ class _Planning:
         # touch points of each boid's current plan, safety points naming boids (not indices)
         self.hints: list[tuple | None] = [None] * n
         self.warm = bool(getattr(controller, "warm_start", False))
+        self.workers: _Workers | None = None  # set by _run_planning for config.workers > 1
         self.changed_seq = np.full(n, -1)  # batch number of the latest new trajectory
         self.seq = 0
         k = config.k
@@ -380,15 +435,32 @@ class _Planning:
             p0s, v0s, _ = self.store.states(t, rows)
         centres = self.centres(rows, t)
         self.predictions(np.unique(np.concatenate([self.safety_set(i) for i in batch])), t)
+        # First plans of the whole batch in the worker processes: every boid plans against
+        # the predictions from before the batch. A boid whose predictions have changed by
+        # its turn (a batch-mate's new plan refreshed by an earlier horizon check) is
+        # planned here again, so the result is the one of planning in turn.
+        ahead: list | None = None
+        if self.workers is not None and rows.shape[0] > 1:
+            calls = []
+            for q, i in enumerate(rows.tolist()):
+                safety = self.safety_set(i)
+                kw = {"hint": self.hint(i, safety)} if self.warm else {}
+                calls.append((p0s[q], v0s[q], t, centres[q],
+                              [self._pred[j] for j in safety.tolist()], self.H, kw))
+            ahead = list(zip(calls, self.workers.map(calls), strict=True))
         for q, i in enumerate(rows.tolist()):
             safety = self.safety_set(i)
             others = [self._pred[j] for j in safety.tolist()]  # fresh: see above
             added: list[int] = []
             rejected = ""
             for rnd in range(HORIZON_ROUNDS + 1):
-                kw = {"hint": self.hint(i, safety)} if self.warm else {}
-                result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
-                                              neighbours=others, horizon=self.H, **kw)
+                if rnd == 0 and ahead is not None and len(ahead[q][0][4]) == len(others) \
+                        and all(a is b for a, b in zip(ahead[q][0][4], others, strict=True)):
+                    result = ahead[q][1]
+                else:
+                    kw = {"hint": self.hint(i, safety)} if self.warm else {}
+                    result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
+                                                  neighbours=others, horizon=self.H, **kw)
                 status = str(getattr(result, "status", "optimal"))
                 traj = getattr(result, "trajectory", None)
                 if traj is None or status == "infeasible":
@@ -606,7 +678,18 @@ class _Planning:
 
 
 def _run_planning(config, controller, rec: _Recorder, p, v, tick):
+    if config.workers > 1 and config.order == "sequential":
+        workers = _Workers(controller, config.workers)
+        try:
+            return _run_planning_with(config, controller, rec, p, v, tick, workers)
+        finally:
+            workers.close()
+    return _run_planning_with(config, controller, rec, p, v, tick, None)
+
+
+def _run_planning_with(config, controller, rec: _Recorder, p, v, tick, workers):
     eng = _Planning(config, controller, rec, p, v)
+    eng.workers = workers
     times = rec.times
     n = p.shape[0]
     P = config.replan_period

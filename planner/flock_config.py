@@ -105,6 +105,10 @@ class FlockConfig:
         Start every replan's touch-set search from the touch points of the boid's previous
         plan, passing each neighbour on the same side as before (see
         :func:`planner.hybrid.solve_problem`); ``False`` plans every call from scratch.
+    workers : int
+        Processes that plan the boids of one colour batch in parallel (``order =
+        "sequential"``; the batch's boids all plan against the plans from before the batch,
+        so the result is the same as with one); ``1`` plans in this process.
     duration : float
         Simulated time (s).
     dt : float or None
@@ -140,6 +144,7 @@ class FlockConfig:
     topology: str = "knn"
     terminal: str = "free"
     warm_start: bool = True
+    workers: int = 1
     duration: float = 10.0
     dt: float | None = None
     seed: int = 0
@@ -173,6 +178,7 @@ class FlockConfig:
         if not isinstance(self.warm_start, bool | np.bool_):
             raise TypeError(f"warm_start must be True or False, got {self.warm_start!r}")
         set_(self, "warm_start", bool(self.warm_start))
+        set_(self, "workers", integer_at_least("workers", self.workers, 1))
         set_(self, "seed", integer_at_least("seed", self.seed, 0))
         set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))
         set_(self, "speed_spread", _spread("speed_spread", self.speed_spread, INITIAL_SPEED))

@@ -218,3 +218,42 @@ def test_warm_start_is_a_config_switch():
     from planner.cli import build_simulate_parser, config_from_args
     args = build_simulate_parser().parse_args(["--warm-start", "false"])
     assert config_from_args(args).warm_start is False
+
+
+# -- parallel batches ---------------------------------------------------------------------------
+def test_parallel_batches_give_the_same_flock(monkeypatch):
+    """With workers the batch's first plans are made in other processes; every boid still
+    plans against the plans from before its batch (or, when an earlier batch-mate's horizon
+    check refreshed one of its predictions, again in turn), so the run is the same."""
+    cfg = FlockConfig(n=12, k=4, R=0.25, D=1.5, duration=2.0, seed=1)
+    one = simulate(cfg)
+    sent = []
+    real = F._Workers.map
+
+    def counted(self, calls):
+        sent.append(len(calls))
+        return real(self, calls)
+
+    monkeypatch.setattr(F._Workers, "map", counted)
+    two = simulate(dataclasses.replace(cfg, workers=2))
+    assert sent and sum(sent) >= 12  # the pool planned whole batches
+    assert np.array_equal(one.positions, two.positions)
+    assert np.array_equal(one.energy, two.energy)
+    assert [(e.time, e.boid, e.kind, e.detail) for e in one.events] == \
+        [(e.time, e.boid, e.kind, e.detail) for e in two.events]
+    assert two.config["workers"] == 2
+
+
+class _Raising:
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+        raise ValueError("this controller cannot plan")
+
+
+def test_workers_are_validated_and_pass_errors_on():
+    with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
+        FlockConfig(n=4, k=2, R=0.1, D=1.0, workers=0)
+    with pytest.raises(TypeError, match="workers must be an integer"):
+        FlockConfig(n=4, k=2, R=0.1, D=1.0, workers=1.5)
+    cfg = FlockConfig(n=6, k=2, R=0.1, D=1.0, duration=0.5, workers=2)
+    with pytest.raises(ValueError, match="this controller cannot plan"):
+        simulate(cfg, controller=_Raising())
