@@ -10,9 +10,12 @@ default scenario with ``n = N`` (k, R, D, horizon, replanning and initial spread
   collisions along the motion, energies; measured by running it once more on the result);
 * ``loop``: the rest (sensing, predictions, centres, event checks, bookkeeping).
 
-Three controllers are measured: the hybrid planner (the real thing, its replans
+Four set-ups are measured: the hybrid planner (the real thing, its replans
 warm-started from the boid's previous plan), the same planner without the warm start
-(``planner-cold``, at N = 10 and 100, for the ratio), and ``align``, a
+(``planner-cold``, at N = 10 and 100, for the ratio), the planner with the batches'
+first plans made in 2 worker processes (``planner-parallel``, ``FlockConfig.workers``;
+wall and CPU with the workers' only, the plans are timed in the workers, and its "plans"
+column counts replans, not controller calls), and ``align``, a
 stand-in that costs almost nothing (one cubic to the predicted centre's velocity), so that
 the loop's own growth is visible at sizes the planner cannot reach. The growth exponent is
 the least-squares slope of log(time per simulated second) against log N, and the table
@@ -29,6 +32,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import resource
 import time
 from dataclasses import dataclass
 
@@ -41,6 +45,8 @@ from primitives import Cubic, Trajectory
 TARGET_N = 1000
 TARGET_SECONDS = 30.0
 TARGET_WALL = 60.0
+#: Worker processes of the parallel rows (the machine's cores).
+WORKERS = 2
 
 
 @dataclass
@@ -80,22 +86,37 @@ class Timed:
         return out
 
 
+def _children_cpu() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
 def measure(n: int, duration: float, kind: str) -> dict:
     """One timed run of the default scenario with ``n`` boids."""
-    cfg = dataclasses.replace(FlockConfig.default(), n=n, duration=duration)
+    workers = WORKERS if kind == "planner-parallel" else 1
+    cfg = dataclasses.replace(FlockConfig.default(), n=n, duration=duration, workers=workers)
     if kind == "align":
         inner = Align()
     else:
-        inner = HybridPlanner(cfg.params(), warm_start=kind == "planner")
+        inner = HybridPlanner(cfg.params(), warm_start=kind != "planner-cold")
     ctl = Timed(inner)
-    wall0, cpu0 = time.perf_counter(), time.process_time()
+    wall0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu()
     res = simulate(cfg, controller=ctl)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0 + _children_cpu() - kids0
     start = time.process_time()
     compute_metrics(res.times, res.positions, res.velocities, res.neighbours, R=cfg.R,
                     D=cfg.D, motions=res.motions())
     metrics = time.process_time() - start
     per = 1.0 / duration
+    if workers > 1:
+        # the plans were made (and timed) in the worker processes: only wall and CPU (with
+        # the workers') are known here
+        return {"kind": kind, "n": n, "duration": duration,
+                "calls": len(res.events_of("replan")), "wall": wall * per, "cpu": cpu * per,
+                "planner": np.nan, "metrics": metrics * per, "loop": np.nan,
+                "loop_per_call_ms": np.nan, "collisions": res.metrics["collisions"],
+                "energy": float(np.mean(res.metrics["energy_per_boid"]))}
     return {"kind": kind, "n": n, "duration": duration, "calls": ctl.calls,
             "wall": wall * per, "cpu": cpu * per, "planner": ctl.cpu * per,
             "metrics": metrics * per, "loop": max(cpu - ctl.cpu - metrics, 0.0) * per,
@@ -115,10 +136,13 @@ def report(rows: list[dict]) -> str:
     head = ("| controller | N | simulated s | plans | wall/sim-s | cpu/sim-s | planner | loop | "
             "metrics | loop per plan (ms) | collisions |")
     lines = [head, "|" + "---|" * 11]
+    def g(x: float) -> str:
+        return "n/a" if np.isnan(x) else f"{x:.3g}"
+
     for r in rows:
         lines.append(f"| {r['kind']} | {r['n']} | {r['duration']:g} | {r['calls']} | "
-                     f"{r['wall']:.3g} | {r['cpu']:.3g} | {r['planner']:.3g} | "
-                     f"{r['loop']:.3g} | {r['metrics']:.3g} | {r['loop_per_call_ms']:.3g} | "
+                     f"{g(r['wall'])} | {g(r['cpu'])} | {g(r['planner'])} | "
+                     f"{g(r['loop'])} | {g(r['metrics'])} | {g(r['loop_per_call_ms'])} | "
                      f"{r['collisions']} |")
     lines.append("")
     for r in rows:
@@ -130,6 +154,15 @@ def report(rows: list[dict]) -> str:
                          f"{c['planner']:.3g} s cold / {r['planner']:.3g} s warm = "
                          f"{c['planner'] / max(r['planner'], 1e-12):.2f}x; energy per boid "
                          f"{c['energy']:.3g} cold, {r['energy']:.3g} warm")
+        par = [c for c in rows if c["kind"] == "planner-parallel" and c["n"] == r["n"]
+               and c["duration"] == r["duration"]]
+        if r["kind"] == "planner" and par:
+            c = par[0]
+            lines.append(f"{WORKERS} workers at N = {r['n']}: wall per simulated s "
+                         f"{r['wall']:.3g} s in one process / {c['wall']:.3g} s = "
+                         f"{r['wall'] / max(c['wall'], 1e-12):.2f}x (the same run: "
+                         f"{r['collisions']} / {c['collisions']} collisions, energy per boid "
+                         f"{r['energy']:.4g} / {c['energy']:.4g})")
     for kind in ("planner", "align"):
         sub = [r for r in rows if r["kind"] == kind]
         if len(sub) > 1:
@@ -137,18 +170,22 @@ def report(rows: list[dict]) -> str:
                               ("wall", "cpu", "planner", "loop", "metrics"))
             lines.append(f"growth exponent (log-log slope over N = "
                          f"{', '.join(str(r['n']) for r in sub)}), {kind}: {parts}")
-    sub = [r for r in rows if r["kind"] == "planner"]
-    if sub:
+    for kind in ("planner", "planner-parallel"):
+        sub = [r for r in rows if r["kind"] == kind]
+        if not sub:
+            continue
         big = [r for r in sub if r["n"] == TARGET_N]
         if big:
             proj, how = big[0]["wall"] * TARGET_SECONDS, "measured at N = 1000"
-        else:
+        elif len(sub) > 1:
             r = max(sub, key=lambda r: r["n"])
             proj = r["wall"] * (TARGET_N / r["n"]) ** slope(sub, "wall") * TARGET_SECONDS
             how = f"extrapolated from N = {r['n']} with the wall-time exponent"
+        else:
+            continue
         verdict = "meets" if proj < TARGET_WALL else "misses"
-        lines.append(f"projection: N = {TARGET_N} over {TARGET_SECONDS:g} simulated s takes "
-                     f"about {proj:.3g} s of wall time ({how}); {verdict} the "
+        lines.append(f"projection ({kind}): N = {TARGET_N} over {TARGET_SECONDS:g} simulated "
+                     f"s takes about {proj:.3g} s of wall time ({how}); {verdict} the "
                      f"{TARGET_WALL:g} s target")
     lines.append(f"machine: {os.cpu_count()} cores, load average "
                  f"{', '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
@@ -167,10 +204,12 @@ def main(argv=None) -> int:
     if args.quick:
         plan_sizes = {10: 2.0, 100: 1.0}
         cold_sizes = {10: 2.0, 100: 1.0}
+        parallel_sizes = {100: 1.0}
         align_sizes = {10: 2.0, 100: 1.0, 1000: 0.5}
     else:
         plan_sizes = {10: 4.0, 100: 2.0, 1000: 2.0}
         cold_sizes = {10: 4.0, 100: 2.0}
+        parallel_sizes = {100: 2.0, 1000: 2.0}
         align_sizes = {10: 4.0, 100: 2.0, 1000: 2.0}
     if args.big:
         plan_sizes[10000] = 0.5
@@ -178,7 +217,7 @@ def main(argv=None) -> int:
     measure(10, 0.5, "planner")  # warm up: one-off kernel generation and imports
     rows = []
     for kind, sizes in (("planner", plan_sizes), ("planner-cold", cold_sizes),
-                        ("align", align_sizes)):
+                        ("planner-parallel", parallel_sizes), ("align", align_sizes)):
         for n, duration in sizes.items():
             rows.append(measure(n, duration, kind))
             r = rows[-1]
