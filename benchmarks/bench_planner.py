@@ -10,6 +10,10 @@ neighbours are at least ``2R`` away. Reported, all measured in this one run:
   a subset of the same cases, and the per-case ratio oracle time / planner time;
 * :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid,
   and on the coast and terminal-touch cases alone;
+* the replan a quarter of the horizon later, from the state the first plan reaches then,
+  against the same predictions: warm-started with the first plan's touch points
+  (``hint=``, as the flock loop replans) and from scratch, interleaved, with the energies of
+  the two;
 * a reference timing of a tiny NumPy operation and the load average, because absolute times
   on a shared machine say little on their own.
 
@@ -128,6 +132,23 @@ def main(argv=None) -> int:
     easy = [c for c, s in zip(cases, structs, strict=True) if s in ("coast", "terminal-touch")]
     _, t_many_easy, t_single_easy = batched_against_single(easy, params)
 
+    # Replans a quarter of the horizon on, warm and cold, interleaved case by case.
+    t1 = 0.25 * T
+    warm_t, cold_t, rel, warm_by = [], [], [], defaultdict(list)
+    for (_, _, c, nb), pl in zip(cases, plans, strict=True):
+        p1, v1 = pl.trajectory.position(t1), pl.trajectory.velocity(t1)
+        t = time.perf_counter()
+        cold = plan(p1, v1, t0=t1, centre=c, params=params, neighbours=nb)
+        cold_t.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        warm = plan(p1, v1, t0=t1, centre=c, params=params, neighbours=nb,
+                    hint=pl.touch_points)
+        warm_t.append(time.perf_counter() - t)
+        warm_by[cold.structure.split("[")[0]].append((warm_t[-1], cold_t[-1]))
+        if warm.status == cold.status == "optimal":
+            rel.append((warm.energy - cold.energy) / max(cold.energy, 1e-12))
+    warm_t, cold_t, rel = np.array(warm_t), np.array(cold_t), np.array(rel)
+
     print("# Hybrid planner timing\n")
     load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs; "
@@ -157,6 +178,23 @@ def main(argv=None) -> int:
         print(f"plan_many on the {len(easy)} coast and terminal-touch boids: "
               f"{t_many_easy * 1e3:.1f} ms; {len(easy)} plan calls: {t_single_easy * 1e3:.1f} ms; "
               f"speed-up {t_single_easy / t_many_easy:.2f}x")
+    print(f"\nreplan at t = {t1:g} s from the state on the first plan, same predictions, "
+          f"{len(cases)} cases (by the cold replan's structure):\n")
+    print("| | warm median | warm 90% | warm worst | cold median | cold 90% | cold worst | "
+          "cold / warm total |\n|---|---|---|---|---|---|---|---|")
+    rows = [("all", list(zip(warm_t, cold_t, strict=True)))] + sorted(
+        warm_by.items(), key=lambda x: -len(x[1]))
+    for s, wc in rows:
+        w, c = np.array(wc).T
+        print(f"| {s} ({len(w)}) | {np.median(w) * 1e6:.0f} us | {np.quantile(w, 0.9) * 1e6:.0f} "
+              f"us | {w.max() * 1e6:.0f} us | {np.median(c) * 1e6:.0f} us | "
+              f"{np.quantile(c, 0.9) * 1e6:.0f} us | {c.max() * 1e6:.0f} us | "
+              f"{c.sum() / w.sum():.2f}x |")
+    if rel.size:
+        print(f"\nenergy of the warm replan relative to the cold one, {rel.size} cases both "
+              f"optimal: median {np.median(rel):+.2e}, lowest {rel.min():+.2e}, highest "
+              f"{rel.max():+.2e}; cheaper in {int(np.sum(rel < -1e-9))}, dearer in "
+              f"{int(np.sum(rel > 1e-9))}")
     return 0
 
 
