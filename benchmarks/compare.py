@@ -332,11 +332,13 @@ class _TimedPlanner:
         self.calls = 0
         self.relaxed = 0
         self.statuses: Counter[str] = Counter()
+        # the loop passes hints to a warm-starting controller (see planner.controllers)
+        self.warm_start = bool(getattr(inner, "warm_start", False))
 
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+    def plan(self, p0, v0, *, t0, centre, neighbours, horizon, **hint):
         w, c = time.perf_counter(), time.process_time()
         out = self.inner.plan(p0, v0, t0=t0, centre=centre, neighbours=neighbours,
-                              horizon=horizon)
+                              horizon=horizon, **hint)
         self.wall += time.perf_counter() - w
         self.cpu += time.process_time() - c
         self.calls += 1
