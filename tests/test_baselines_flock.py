@@ -206,3 +206,29 @@ def test_report_shows_measured_rows_and_budget_misses(cells):
     assert "| hybrid planner | 0/2 (not run: exceeded budget 2 s) |" in text
     assert "Not run within the budget (no numbers for them above): hybrid planner on " \
            "Default flock." in text
+
+
+def test_the_benchmark_runs_the_planner_warm_started():
+    """The timing wrapper of compare.py passes the loop's hints on (a wrapper without
+    ``warm_start`` would silently run every replan from scratch)."""
+    from planner import HybridPlanner
+
+    calls = []
+
+    class Spy:
+        warm_start = True
+
+        def plan(self, p0, v0, *, t0, centre, neighbours, horizon, hint=None):
+            calls.append(hint)
+            return HybridPlanner(FlockConfig.default().params()).plan(
+                p0, v0, t0=t0, centre=centre, neighbours=neighbours, horizon=horizon,
+                hint=hint)
+
+    timed = compare._TimedPlanner(Spy())
+    assert timed.warm_start
+    timed_cold = compare._TimedPlanner(HybridPlanner(FlockConfig.default().params(),
+                                                     warm_start=False))
+    assert not timed_cold.warm_start
+    from planner.flock import simulate
+    simulate(FlockConfig(n=4, k=2, R=0.25, D=1.5, duration=1.0), controller=timed)
+    assert calls[0] is None and any(h is not None for h in calls)
