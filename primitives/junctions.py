@@ -21,6 +21,7 @@ the paper's ``s_i = p_i - c_i``; for safety tracking ``r = p_j`` and the paper's
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -152,6 +153,41 @@ def junction_polynomial(p0: np.ndarray, v0: np.ndarray, ref: np.ndarray) -> np.n
                 _times_mul(w_ddr, poly.polyder(ref, 2)))
 
 
+@cache
+def _junction_map(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The junction polynomial as linear maps, for references of ``n`` coefficients:
+    ``q = Wp p0 + Wv v0 + M ref`` (``Wp, Wv (L,)``, ``M (L, n)``), each column made by
+    :func:`junction_polynomial` itself on a unit input, and ``A (L * L, 2L - 1)`` summing the
+    products ``q_i q_j`` onto ``i + j`` (so ``|q|^2 = (q q^T).ravel() @ A``)."""
+    one, zero = np.ones(1), np.zeros(1)
+    Wp = junction_polynomial(one, zero, np.zeros((n, 1)))[:, 0]
+    Wv = junction_polynomial(zero, one, np.zeros((n, 1)))[:, 0]
+    cols = [junction_polynomial(zero, zero, np.eye(n)[:, [i]])[:, 0] for i in range(n)]
+    L = max(len(Wp), len(Wv), *(len(c) for c in cols))
+
+    def pad(x):
+        return np.concatenate([x, np.zeros(L - len(x))])
+
+    M = np.stack([pad(c) for c in cols], axis=1)
+    A = np.zeros((L * L, 2 * L - 1))
+    for i in range(L):
+        for j in range(L):
+            A[i * L + j, i + j] = 1.0
+    out = (pad(Wp), pad(Wv), M, A)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def _junction_squares(p0: np.ndarray, v0: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``|q(T)|^2`` for every reference piece ``local (K, n, d)`` (ascending in ``T``):
+    :func:`junction_polynomial` and :func:`polynomial.dot` of all pieces at once."""
+    Wp, Wv, M, A = _junction_map(local.shape[1])
+    q = np.einsum("ln,knd->kld", M, local) + (np.outer(Wp, p0) + np.outer(Wv, v0))[None]
+    Q = np.einsum("kid,kjd->kij", q, q)
+    return Q.reshape(Q.shape[0], -1) @ A
+
+
 def _as_trajectory(name: str, ref) -> Trajectory:
     if isinstance(ref, Trajectory):
         return ref
@@ -201,13 +237,15 @@ def tracking_entries(t0, p0, v0, reference, radius, t_max) -> tuple[TrackingEntr
     tol = TIME_ATOL * (1.0 + abs(t0)) * 1e3
     entries: list[TrackingEntry] = []
     last = -np.inf
+    # the pieces in T = t - t0 and their junction polynomials |q(T)|^2, all at once
+    locals_ = poly.taylor_shifts(coeffs, t0 - np.asarray(breaks[:-1], dtype=float))
+    squares = _junction_squares(p0, v0, locals_)
     for k in range(coeffs.shape[0]):
         a, b = max(breaks[k], lo), min(breaks[k + 1], hi)
         if b < a:
             continue
-        local = poly.taylor_shift(coeffs[k], t0 - breaks[k])  # piece in T = t - t0
-        q = junction_polynomial(p0, v0, local)
-        qq = poly.dot(q, q)
+        local = locals_[k]
+        qq = squares[k]
         f = qq.copy()
         f[0] -= radius * radius
         scale = radius**2 + float(np.max(np.abs(qq)))

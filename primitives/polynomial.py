@@ -24,6 +24,7 @@ __all__ = [
     "polyval",
     "polyder",
     "taylor_shift",
+    "taylor_shifts",
     "dot",
     "real_roots",
     "root_free",
@@ -77,6 +78,17 @@ def taylor_shift(c: np.ndarray, h: float) -> np.ndarray:
         for j in range(k + 1):
             out[j] = out[j] + comb(k, j) * h ** (k - j) * c[k]
     return out
+
+
+def taylor_shifts(c: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """:func:`taylor_shift` of many pieces at once: ``c (K, n, ...)`` re-expanded at
+    ``h (K,)``, piece by piece."""
+    c = np.asarray(c, dtype=float)
+    h = np.asarray(h, dtype=float)
+    n = c.shape[1]
+    C, E = _shift_parts(n)
+    P = C[None] * h[:, None, None] ** E[None]  # P[k, i, j]: c_i's weight in sigma^j
+    return np.einsum("kij,ki...->kj...", P, c)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -265,3 +265,26 @@ def test_free_terminal_variants(data, T):
     np.testing.assert_allclose(b.velocity(T), v1, atol=1e-9 * (1 + np.max(np.abs(v1))))
     np.testing.assert_allclose(b.jerk, 0.0)
     assert b.energy() <= fixed.energy() * (1 + 1e-9) + 1e-12
+
+
+@given(st.integers(1, 8), st.integers(0, 2**32 - 1))
+def test_batched_junction_polynomials_match_one_piece_at_a_time(n, seed):
+    """tracking_entries forms every piece's |q(T)|^2 at once from linear maps built by
+    junction_polynomial itself; the pieces one at a time give the same polynomials."""
+    from primitives import junctions
+
+    rng = np.random.default_rng(seed)
+    coeffs = rng.normal(size=(4, n, 2))
+    h = rng.uniform(-2.0, 2.0, size=4)
+    local = poly.taylor_shifts(coeffs, h)
+    p0, v0 = rng.normal(size=2), rng.normal(size=2)
+    squares = junctions._junction_squares(p0, v0, local)
+    for k in range(4):
+        np.testing.assert_allclose(local[k], poly.taylor_shift(coeffs[k], h[k]), rtol=1e-12,
+                                   atol=1e-12)
+        q = junction_polynomial(p0, v0, local[k])
+        one = poly.dot(q, q)
+        want = np.zeros(squares.shape[1])
+        want[: one.shape[0]] = one
+        np.testing.assert_allclose(squares[k], want, rtol=1e-12,
+                                   atol=1e-12 * float(np.max(np.abs(one))))
