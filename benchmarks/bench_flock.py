@@ -109,18 +109,16 @@ def measure(n: int, duration: float, kind: str) -> dict:
                     D=cfg.D, motions=res.motions())
     metrics = time.process_time() - start
     per = 1.0 / duration
+    loop = max(cpu - ctl.cpu - metrics, 0.0)
+    calls = ctl.calls
     if workers > 1:
         # the plans were made (and timed) in the worker processes: only wall and CPU (with
-        # the workers') are known here
-        return {"kind": kind, "n": n, "duration": duration,
-                "calls": len(res.events_of("replan")), "wall": wall * per, "cpu": cpu * per,
-                "planner": np.nan, "metrics": metrics * per, "loop": np.nan,
-                "loop_per_call_ms": np.nan, "collisions": res.metrics["collisions"],
-                "energy": float(np.mean(res.metrics["energy_per_boid"]))}
-    return {"kind": kind, "n": n, "duration": duration, "calls": ctl.calls,
+        # the workers') are known here, and the replans stand for the calls
+        loop, calls, ctl.cpu = np.nan, len(res.events_of("replan")), np.nan
+    return {"kind": kind, "n": n, "duration": duration, "calls": calls,
             "wall": wall * per, "cpu": cpu * per, "planner": ctl.cpu * per,
-            "metrics": metrics * per, "loop": max(cpu - ctl.cpu - metrics, 0.0) * per,
-            "loop_per_call_ms": 1e3 * max(cpu - ctl.cpu - metrics, 0.0) / max(ctl.calls, 1),
+            "metrics": metrics * per, "loop": loop * per,
+            "loop_per_call_ms": 1e3 * loop / max(calls, 1),
             "collisions": res.metrics["collisions"],
             "energy": float(np.mean(res.metrics["energy_per_boid"]))}
 
@@ -145,19 +143,21 @@ def report(rows: list[dict]) -> str:
                      f"{g(r['loop'])} | {g(r['metrics'])} | {g(r['loop_per_call_ms'])} | "
                      f"{r['collisions']} |")
     lines.append("")
-    for r in rows:
-        cold = [c for c in rows if c["kind"] == "planner-cold" and c["n"] == r["n"]
+    def partner(r: dict, kind: str) -> dict | None:
+        """The row of ``kind`` measured on the same size and simulated time as ``r``."""
+        same = [c for c in rows if c["kind"] == kind and c["n"] == r["n"]
                 and c["duration"] == r["duration"]]
-        if r["kind"] == "planner" and cold:
-            c = cold[0]
+        return same[0] if same else None
+
+    for r in (r for r in rows if r["kind"] == "planner"):
+        c = partner(r, "planner-cold")
+        if c is not None:
             lines.append(f"warm start at N = {r['n']}: planner CPU per simulated s "
                          f"{c['planner']:.3g} s cold / {r['planner']:.3g} s warm = "
                          f"{c['planner'] / max(r['planner'], 1e-12):.2f}x; energy per boid "
                          f"{c['energy']:.3g} cold, {r['energy']:.3g} warm")
-        par = [c for c in rows if c["kind"] == "planner-parallel" and c["n"] == r["n"]
-               and c["duration"] == r["duration"]]
-        if r["kind"] == "planner" and par:
-            c = par[0]
+        c = partner(r, "planner-parallel")
+        if c is not None:
             lines.append(f"{WORKERS} workers at N = {r['n']}: wall per simulated s "
                          f"{r['wall']:.3g} s in one process / {c['wall']:.3g} s = "
                          f"{r['wall'] / max(c['wall'], 1e-12):.2f}x (the same run: "

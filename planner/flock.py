@@ -172,6 +172,11 @@ def _plan_call(call) -> _Planned:
                     tuple(getattr(r, "touch_points", ())))
 
 
+def _same(a: list, b: list) -> bool:
+    """Whether two lists of predictions hold the very same objects."""
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
+
+
 class _Workers:
     """A pool of ``n`` processes, each with its own copy of the controller (forked where the
     platform can, so nothing but the calls and plans is pickled)."""
@@ -439,28 +444,27 @@ class _Planning:
         # the predictions from before the batch. A boid whose predictions have changed by
         # its turn (a batch-mate's new plan refreshed by an earlier horizon check) is
         # planned here again, so the result is the one of planning in turn.
-        ahead: list | None = None
+        ahead: list | None = None  # (the predictions used, the plan) per boid
         if self.workers is not None and rows.shape[0] > 1:
             calls = []
             for q, i in enumerate(rows.tolist()):
                 safety = self.safety_set(i)
-                kw = {"hint": self.hint(i, safety)} if self.warm else {}
                 calls.append((p0s[q], v0s[q], t, centres[q],
-                              [self._pred[j] for j in safety.tolist()], self.H, kw))
-            ahead = list(zip(calls, self.workers.map(calls), strict=True))
+                              [self._pred[j] for j in safety.tolist()], self.H,
+                              self.hint_kwargs(i, safety)))
+            ahead = [(c[4], r) for c, r in zip(calls, self.workers.map(calls), strict=True)]
         for q, i in enumerate(rows.tolist()):
             safety = self.safety_set(i)
             others = [self._pred[j] for j in safety.tolist()]  # fresh: see above
             added: list[int] = []
             rejected = ""
             for rnd in range(HORIZON_ROUNDS + 1):
-                if rnd == 0 and ahead is not None and len(ahead[q][0][4]) == len(others) \
-                        and all(a is b for a, b in zip(ahead[q][0][4], others, strict=True)):
+                if rnd == 0 and ahead is not None and _same(ahead[q][0], others):
                     result = ahead[q][1]
                 else:
-                    kw = {"hint": self.hint(i, safety)} if self.warm else {}
                     result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
-                                                  neighbours=others, horizon=self.H, **kw)
+                                                  neighbours=others, horizon=self.H,
+                                                  **self.hint_kwargs(i, safety))
                 status = str(getattr(result, "status", "optimal"))
                 traj = getattr(result, "trajectory", None)
                 if traj is None or status == "infeasible":
@@ -503,12 +507,16 @@ class _Planning:
             self.planned_seq[i] = self.seq
         self.seq += 1
 
-    def hint(self, i: int, safety: np.ndarray) -> tuple | None:
-        """Boid i's previous touch points for a plan against the boids ``safety`` (in that
-        order): safety points re-indexed, those of boids not in ``safety`` dropped."""
+    def hint_kwargs(self, i: int, safety: np.ndarray) -> dict:
+        """``{"hint": ...}`` for a warm-starting controller (nothing for another one): boid
+        i's previous touch points for a plan against the boids ``safety`` (in that order),
+        safety points re-indexed, those of boids not in ``safety`` dropped; ``None`` before
+        its first plan."""
+        if not self.warm:
+            return {}
         kept = self.hints[i]
         if kept is None:
-            return None
+            return {"hint": None}
         index = {b: k for k, b in enumerate(safety.tolist())}
         out = []
         for p in kept:
@@ -518,7 +526,7 @@ class _Planning:
                     continue
                 p = dataclasses.replace(p, neighbour=k)
             out.append(p)
-        return tuple(out)
+        return {"hint": tuple(out)}
 
     def keep_hint(self, i: int, result, safety: np.ndarray) -> None:
         """Keep the touch points of boid i's adopted plan (``()`` when it has none), safety

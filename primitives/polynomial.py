@@ -69,15 +69,11 @@ def polyder(c: np.ndarray, m: int = 1) -> np.ndarray:
 
 
 def taylor_shift(c: np.ndarray, h: float) -> np.ndarray:
-    """Coefficients of ``sigma -> x(sigma + h)``: the same polynomial re-expanded at ``h``."""
+    """Coefficients of ``sigma -> x(sigma + h)``: the same polynomial re-expanded at ``h``,
+    ``x(sigma + h) = sum_k c_k sum_j C(k, j) h^(k-j) sigma^j``."""
     c = np.asarray(c, dtype=float)
-    n = c.shape[0]
-    out = np.zeros_like(c)
-    for k in range(n):
-        # x(sigma + h) = sum_k c_k sum_j C(k, j) h^(k-j) sigma^j
-        for j in range(k + 1):
-            out[j] = out[j] + comb(k, j) * h ** (k - j) * c[k]
-    return out
+    C, E = _shift_parts(c.shape[0])
+    return np.tensordot(C * float(h) ** E, c, axes=(0, 0))
 
 
 def taylor_shifts(c: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -165,8 +161,7 @@ def root_free(c: np.ndarray, lo: float, hi: float) -> bool:
         return bool(n == 0 or c[0] != 0.0)
     pad = 1e-12 * (1.0 + abs(hi - lo))
     a, h = lo - pad, (hi - lo) + 2.0 * pad
-    C, E = _shift_parts(n)
-    local = (c @ (C * a ** E)) * h ** E[:, 0]
+    local = taylor_shift(c, a) * h ** np.arange(n)
     b = (local @ bernstein_matrix(n)).tolist()
     X = max(abs(a), abs(a + h))
     size = 0.0  # sum_k |c_k| X^k: the size of c's terms anywhere on the interval
