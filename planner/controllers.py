@@ -87,11 +87,17 @@ class HybridPlanner:
         neighbours by the loop) and start the touch-set search from it
         (:func:`planner.hybrid.solve_problem`): replans are cheaper and keep passing each
         neighbour on the same side. ``False`` plans every call from scratch.
+    local_search : bool
+        Improve touch-set plans with safety points by the drop search
+        (:mod:`planner.drop_search`, see :func:`planner.plan`). Off by default here: in the
+        default flock (N = 100, 2 s) it cost 2.3x the planner time for 1 % less energy,
+        while :func:`planner.plan` alone has it on.
     """
 
     params: Any
     terminal: str = "free"
     warm_start: bool = True
+    local_search: bool = False
 
     def __post_init__(self) -> None:
         if self.terminal not in TERMINALS:
@@ -106,9 +112,10 @@ class HybridPlanner:
                               neighbours=neighbours, horizon=horizon)
             vf = pc.evaluate(problem.centre, problem.tf, 1)
             out = solve_problem(replace(problem, terminal=(None, vf)), partial=False,
-                                separate=False, hint=hint)
+                                separate=False, hint=hint, local_search=self.local_search)
             if out.status == "optimal":
                 return out
-            return solve_problem(problem, hint=hint)
+            return solve_problem(problem, hint=hint, local_search=self.local_search)
         return plan(p0, v0, t0=t0, centre=centre, params=self.params,
-                    neighbours=neighbours, horizon=horizon, hint=hint)
+                    neighbours=neighbours, horizon=horizon, hint=hint,
+                    local_search=self.local_search)

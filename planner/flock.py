@@ -780,7 +780,8 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
         raise TypeError(f"config must be a FlockConfig, got {type(config).__name__}")
     if controller is None:
         controller = HybridPlanner(config.params(), terminal=config.terminal,
-                                   warm_start=config.warm_start)
+                                   warm_start=config.warm_start,
+                                   local_search=config.local_search)
     if isinstance(controller, PlanningController):
         runner = _run_planning
     elif isinstance(controller, ReactiveController):

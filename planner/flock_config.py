@@ -105,6 +105,11 @@ class FlockConfig:
         Start every replan's touch-set search from the touch points of the boid's previous
         plan, passing each neighbour on the same side as before (see
         :func:`planner.hybrid.solve_problem`); ``False`` plans every call from scratch.
+    local_search : bool
+        Improve every touch-set plan with safety points by the drop search
+        (:mod:`planner.drop_search`): cheaper plans at more planner time (off by default:
+        2.3x the planner time for 1 % less energy in the default flock at N = 100; see
+        ``docs/flock.md``).
     workers : int
         Processes that plan the boids of one colour batch in parallel (``order =
         "sequential"``; the batch's boids all plan against the plans from before the batch,
@@ -144,6 +149,7 @@ class FlockConfig:
     topology: str = "knn"
     terminal: str = "free"
     warm_start: bool = True
+    local_search: bool = False
     workers: int = 1
     duration: float = 10.0
     dt: float | None = None
@@ -175,9 +181,11 @@ class FlockConfig:
         set_(self, "order", _choice("order", self.order, ORDERS))
         set_(self, "topology", _choice("topology", self.topology, TOPOLOGIES))
         set_(self, "terminal", _choice("terminal", self.terminal, TERMINALS))
-        if not isinstance(self.warm_start, bool | np.bool_):
-            raise TypeError(f"warm_start must be True or False, got {self.warm_start!r}")
-        set_(self, "warm_start", bool(self.warm_start))
+        for name in ("warm_start", "local_search"):
+            value = getattr(self, name)
+            if not isinstance(value, bool | np.bool_):
+                raise TypeError(f"{name} must be True or False, got {value!r}")
+            set_(self, name, bool(value))
         set_(self, "workers", integer_at_least("workers", self.workers, 1))
         set_(self, "seed", integer_at_least("seed", self.seed, 0))
         set_(self, "heading_spread", _spread("heading_spread", self.heading_spread, np.pi))

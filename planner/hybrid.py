@@ -53,7 +53,8 @@ from .plan_tolerances import (
     TASK_ATOL,
 )
 from .plans import Plan
-from .touchset import Point, plan_touch_set, terminal_points
+from .drop_search import drop_search, seed_normals
+from .touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
 
 __all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
 
@@ -185,7 +186,7 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
 
 
 def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=None,
-         hint=None) -> Plan:
+         hint=None, local_search: bool = True) -> Plan:
     """Plan one boid over ``[t0, t0 + horizon]`` (Problem 1).
 
     Parameters
@@ -210,6 +211,11 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
         the boid's previous plan with the safety points' neighbour indices mapped to this
         call's ``neighbours`` (a model-predictive warm start, see :func:`solve_problem`).
         Points outside ``(t0, tf]`` are dropped.
+    local_search : bool
+        Improve the cheapest touch-set plan with safety points by the drop search
+        (:mod:`planner.drop_search`): cheaper plans, never less safe, at the cost of one
+        exchange iteration per safety point and pass. ``False`` keeps the first local
+        optimum of the exchange iteration.
 
     Returns
     -------
@@ -220,12 +226,12 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
     """
     problem = prepare(p0, v0, t0=t0, centre=centre, params=params, neighbours=neighbours,
                       horizon=horizon, terminal=terminal)
-    return solve_problem(problem, hint=hint)
+    return solve_problem(problem, hint=hint, local_search=local_search)
 
 
 #: Point kinds a hint may carry (the constraint touches; the terminal condition and the
 #: control knots are rebuilt by every plan).
-HINT_KINDS: tuple[str, ...] = ("task", "safety", "speed")
+HINT_KINDS: tuple[str, ...] = SEED_KINDS
 
 
 def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
@@ -326,12 +332,13 @@ def _deep(problem: Problem, point: Point) -> bool:
     return float(np.linalg.norm(x - q)) < problem.params.R
 
 
-def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = ()
+def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (), drop: bool = True
                      ) -> tuple[list[tuple[cd.Candidate, Check]], list]:
     """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
     (the check is ``None`` for a coast known infeasible from its end point when the
     terminal touch won: it was not needed). ``hint``: points (:func:`hint_points`) to start
-    the touch-set search from, see :func:`solve_problem`."""
+    the touch-set search from; ``drop``: run the drop search on the cheapest touch-set
+    plan with safety points; see :func:`solve_problem`."""
     feasible: list[tuple[cd.Candidate, Check]] = []
     rejected: list[tuple[cd.Candidate, Check]] = []
 
@@ -369,11 +376,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = ()
     if hint:
         # Warm start: the hint's points, and its safety points' sides, with no side search.
         # Kept only when the plan it leads to is feasible; else the search starts afresh.
-        normals = {}
-        for p in hint:
-            if p.kind == "safety":
-                normals.setdefault(p.neighbour, p.normal)
-        warm = plan_touch_set(problem, initial + hint, normals=normals or None, sides=False)
+        warm = plan_touch_set(problem, initial + hint, normals=seed_normals(hint), sides=False)
         if warm.feasible:
             ts = warm
     if ts is None:
@@ -400,6 +403,14 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = ()
             tsj = plan_touch_set(problem, initial, normals=one)
             if consider(_touch_candidate(problem, tsj), tsj.check):
                 break
+    if drop:
+        touch = [c for c, _ in feasible if c.structure.startswith("touch-set") and
+                 any(p.kind == "safety" for p in c.points)]
+        if touch:
+            top = min(touch, key=lambda c: c.energy)
+            better = drop_search(problem, top.points, top.energy, initial)
+            if better is not None:
+                consider(_touch_candidate(problem, better), better.check)
     best = min((c.energy for c, _ in feasible), default=np.inf)
     for cand in cd.tracking(problem):
         if cand.energy < best:
@@ -413,7 +424,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = ()
 
 
 def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = True,
-                  hint=None) -> Plan:
+                  hint=None, local_search: bool = True) -> Plan:
     """Plan for a validated :class:`Problem` (see :func:`plan`); ``partial=False`` skips
     the search over shorter stretches (:func:`_partial`), ``separate=False`` the separating
     plan when safety is lost at ``t0`` (:func:`_separating`).
@@ -431,6 +442,10 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
     previous plan is the usual model-predictive warm start. With task points only, the
     result is the same certified optimum (the finite problems are relaxations whatever the
     starting points).
+
+    ``local_search`` runs :func:`planner.drop_search.drop_search` on the cheapest feasible
+    touch-set plan with safety points (the first local optimum of the exchange iteration
+    can cost several times the optimum); its result competes as one more candidate.
     """
     hint = hint_points(problem, hint)
     prm = problem.params
@@ -449,7 +464,7 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
                               "the boid within the limits"), False)
     rejected: list = []
     if g0 <= TASK_ATOL and not task_lost:
-        feasible, rejected = _hard_candidates(problem, hint)
+        feasible, rejected = _hard_candidates(problem, hint, local_search)
         if feasible:
             cand, chk = feasible[0]
             cert = cand.relaxation

@@ -43,6 +43,8 @@ __all__ = [
     "GRAM_CACHE",
     "COINCIDENT_ATOL",
     "MAX_SIDE_FLIPS",
+    "DROP_PASSES",
+    "DROP_RTOL",
     "SHORT_HORIZON_HALVINGS",
     "SEPARATION_MARGIN",
 ]
@@ -157,6 +159,14 @@ COINCIDENT_ATOL: float = 1e-12
 #: When a touch set against several neighbours fails, each of the first this many binding
 #: neighbours is also tried passed on its other side.
 MAX_SIDE_FLIPS: int = 3
+
+#: Improvements the drop search (:mod:`planner.drop_search`) makes at most on a touch-set
+#: plan with safety points (each pass runs one exchange per safety point of the plan).
+DROP_PASSES: int = 2
+
+#: The drop search keeps a plan only when it is cheaper than the one it replaces by more
+#: than this fraction of its energy.
+DROP_RTOL: float = 1e-6
 
 #: When no plan keeps safety over the whole horizon, the planner looks for one that keeps it
 #: over the first half, then the first quarter, ..., at most this many halvings (a

@@ -64,8 +64,12 @@ from .plan_tolerances import (
     TOUCH_TIME_ATOL,
 )
 
-__all__ = ["Point", "TouchSet", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
+__all__ = ["Point", "TouchSet", "SEED_KINDS", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
            "search_sides", "terminal_points"]
+
+#: Point kinds that can seed an exchange iteration (the constraint touches of an earlier
+#: plan; the terminal condition and the control knots are rebuilt by every iteration).
+SEED_KINDS: tuple[str, ...] = ("task", "safety", "speed")
 
 #: Point kinds of a fixed terminal condition (equalities: they carry no multiplier).
 TERMINAL_KINDS: tuple[str, ...] = ("terminal", "terminal-velocity")
