@@ -41,6 +41,7 @@ from primitives.trajectory import Trajectory
 from . import candidates as cd
 from . import pieces as pc
 from . import separation, slack
+from .drop_search import drop_search, seed_normals
 from .feasibility import Check, Problem, check, summary_of
 from .params import Params
 from .plan_tolerances import (
@@ -53,7 +54,6 @@ from .plan_tolerances import (
     TASK_ATOL,
 )
 from .plans import Plan
-from .drop_search import drop_search, seed_normals
 from .touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
 
 __all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
