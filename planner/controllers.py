@@ -90,8 +90,9 @@ class HybridPlanner:
     local_search : bool
         Improve touch-set plans with safety points by the drop search
         (:mod:`planner.drop_search`, see :func:`planner.plan`). Off by default here: in the
-        default flock (N = 100, 2 s) it cost 2.3x the planner time for 1 % less energy,
-        while :func:`planner.plan` alone has it on.
+        default flock (N = 100, 2 s, 3 seeds) it took 2.1x the planner time and the energy
+        per boid did not fall (+1.7 % on average), while :func:`planner.plan` alone has it
+        on (see ``docs/flock.md``).
     """
 
     params: Any

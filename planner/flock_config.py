@@ -108,8 +108,8 @@ class FlockConfig:
     local_search : bool
         Improve every touch-set plan with safety points by the drop search
         (:mod:`planner.drop_search`): cheaper plans at more planner time (off by default:
-        2.3x the planner time for 1 % less energy in the default flock at N = 100; see
-        ``docs/flock.md``).
+        in the default flock at N = 100 it took 2.1x the planner time and the energy per
+        boid did not fall; see ``docs/flock.md``).
     workers : int
         Processes that plan the boids of one colour batch in parallel (``order =
         "sequential"``; the batch's boids all plan against the plans from before the batch,
