@@ -5,7 +5,8 @@ mean of the six neighbours' predicted cubic plans, the boid starts inside its ci
 neighbours are at least ``2R`` away. Reported, all measured in this one run:
 
 * median and worst wall time of one :func:`planner.hybrid.plan` call (and CPU time), overall
-  and by the structure of the winning plan;
+  and by the structure of the winning plan, and the touch-set cases again without the drop
+  search (``local_search=False``, the flock's default) with the energy it saves;
 * the oracle (:mod:`verification.oracle`, one grid, neighbours included, same constraints) on
   a subset of the same cases, and the per-case ratio oracle time / planner time;
 * :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid,
@@ -111,6 +112,16 @@ def main(argv=None) -> int:
                        else pl.structure)
         plans.append(pl)
     wall, cpu = np.array(wall), np.array(cpu)
+    # The touch-set cases once more without the drop search (the flock's default).
+    plain_t, plain_rel = [], []
+    for (p0, v0, c, nb), s, pl in zip(cases, structs, plans, strict=True):
+        if s != "touch-set":
+            continue
+        t = time.perf_counter()
+        q = plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb, local_search=False)
+        plain_t.append(time.perf_counter() - t)
+        plain_rel.append((pl.energy - q.energy) / max(q.energy, 1e-12))
+    plain_t, plain_rel = np.array(plain_t), np.array(plain_rel)
 
     ratios, ratios_cpu, orc_times = [], [], []
     for i in range(min(args.oracle_cases, len(cases))):
@@ -165,6 +176,14 @@ def main(argv=None) -> int:
         print(f"| {s} ({len(ws)}) | {np.median(ws) * 1e6:.0f} us | "
               f"{np.quantile(ws, 0.9) * 1e6:.0f} us | {ws.max() * 1e6:.0f} us | "
               f"{np.median(cs) * 1e6:.0f} us |")
+    if plain_t.size:
+        print(f"| touch-set without the drop search ({plain_t.size}) | "
+              f"{np.median(plain_t) * 1e6:.0f} us | {np.quantile(plain_t, 0.9) * 1e6:.0f} us | "
+              f"{plain_t.max() * 1e6:.0f} us | |")
+        print(f"\nthe drop search (planner.plan's default) on the touch-set cases: energy "
+              f"lower by more than 0.1 % in {int(np.sum(plain_rel < -1e-3))}, by more than 1 % "
+              f"in {int(np.sum(plain_rel < -1e-2))}, largest saving {-plain_rel.min():.1%}; "
+              f"time {np.sum(wall[[s == 'touch-set' for s in structs]]) / plain_t.sum():.2f}x")
     r = np.array(ratios) if ratios else np.full(1, np.nan)
     rc = np.array(ratios_cpu) if ratios_cpu else np.full(1, np.nan)
     orc = np.median(orc_times) if orc_times else np.nan
