@@ -19,6 +19,8 @@ from planner.plan_tolerances import SAFETY_ATOL, TASK_ATOL
 from planner.touchset import Point
 from primitives import Cubic, PolynomialArc, Trajectory, mean_trajectory
 from verification import exact, oracle
+from verification.profiles import PROFILES
+from verification.strategies import planning_cases
 
 
 def _trajectory(arcs) -> Trajectory:
@@ -131,3 +133,32 @@ def test_local_search_is_a_switch_of_the_controller_and_the_config():
     e_off = off.plan(p0, v0, t0=t0, centre=centre, neighbours=nbs, horizon=H).energy
     e_on = on.plan(p0, v0, t0=t0, centre=centre, neighbours=nbs, horizon=H).energy
     assert e_on < 0.2 * e_off
+
+
+@settings(deadline=None, max_examples=8)
+@given(planning_cases(PROFILES["ci"], kinds=("safety", "limits")), st.booleans())
+def test_local_search_keeps_the_limits_and_a_terminal_velocity(case, matched):
+    """Cases of verification.strategies (a neighbour sent across the boid's path; speed and
+    control limits), free or with the centre's terminal velocity fixed (the flock's
+    ``terminal="centre-velocity"``): the drop search keeps the status, never costs energy,
+    and its plan is exactly safe, within the limits and ends at the fixed velocity."""
+    prm = Params(**case.params)
+    centre = mean_trajectory(case.neighbours)
+    kw = dict(t0=case.t0, centre=centre, params=prm, neighbours=case.neighbours)
+    if matched:
+        kw["terminal"] = (None, centre.velocity(case.t0 + prm.horizon))
+    first = plan(case.p0, case.v0, local_search=False, **kw)
+    better = plan(case.p0, case.v0, **kw)
+    assert better.status == first.status
+    if first.status != "optimal":
+        return
+    assert better.energy <= first.energy * (1.0 + 1e-12) + 1e-15
+    _exactly_feasible(better, centre, case.neighbours, prm)
+    mc = better.max_constraint
+    if prm.v_max is not None:
+        assert mc.speed <= prm.v_max * (1.0 + 1e-9)
+    if prm.u_max is not None:
+        assert mc.control <= prm.u_max * (1.0 + 1e-9)
+    if matched:
+        vf = better.trajectory.velocity(case.t0 + prm.horizon)
+        assert np.allclose(vf, kw["terminal"][1], atol=1e-8)
