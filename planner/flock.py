@@ -187,8 +187,10 @@ class _Workers:
         self.n = n
         self.pool = ctx.Pool(n, initializer=_init_worker, initargs=(controller,))
 
-    def map(self, calls: list) -> list[_Planned]:
-        return self.pool.map(_plan_call, calls, chunksize=max(1, len(calls) // (4 * self.n)))
+    def imap(self, calls: list):
+        """The plans of ``calls``, in order, each as soon as it is made (the caller works
+        on the first plans while the workers make the later ones)."""
+        return self.pool.imap(_plan_call, calls)
 
     def close(self) -> None:
         self.pool.close()
@@ -444,7 +446,7 @@ class _Planning:
         # the predictions from before the batch. A boid whose predictions have changed by
         # its turn (a batch-mate's new plan refreshed by an earlier horizon check) is
         # planned here again, so the result is the one of planning in turn.
-        ahead: list | None = None  # (the predictions used, the plan) per boid
+        ahead = None  # (the predictions used, the plan) per boid, in batch order
         if self.workers is not None and rows.shape[0] > 1:
             calls = []
             for q, i in enumerate(rows.tolist()):
@@ -452,15 +454,20 @@ class _Planning:
                 calls.append((p0s[q], v0s[q], t, centres[q],
                               [self._pred[j] for j in safety.tolist()], self.H,
                               self.hint_kwargs(i, safety)))
-            ahead = [(c[4], r) for c, r in zip(calls, self.workers.map(calls), strict=True)]
+            ahead = zip([c[4] for c in calls], self.workers.imap(calls), strict=True)
         for q, i in enumerate(rows.tolist()):
             safety = self.safety_set(i)
             others = [self._pred[j] for j in safety.tolist()]  # fresh: see above
             added: list[int] = []
             rejected = ""
             for rnd in range(HORIZON_ROUNDS + 1):
-                if rnd == 0 and ahead is not None and _same(ahead[q][0], others):
-                    result = ahead[q][1]
+                made = None
+                if rnd == 0 and ahead is not None:
+                    used, made = next(ahead)
+                    if not _same(used, others):
+                        made = None
+                if made is not None:
+                    result = made
                 else:
                     result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
                                                   neighbours=others, horizon=self.H,
