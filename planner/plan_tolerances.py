@@ -165,8 +165,10 @@ MAX_SIDE_FLIPS: int = 3
 DROP_PASSES: int = 2
 
 #: The drop search keeps a plan only when it is cheaper than the one it replaces by more
-#: than this fraction of its energy.
-DROP_RTOL: float = 1e-6
+#: than this fraction of its energy (smaller savings, which re-touching a dropped point at
+#: a slightly better tangency often gives, are not worth another pass: on the replans of
+#: ``benchmarks/replan_gap.py`` 1e-6 and 1e-3 saved the same, 1e-3 in 5 % less time).
+DROP_RTOL: float = 1e-3
 
 #: When no plan keeps safety over the whole horizon, the planner looks for one that keeps it
 #: over the first half, then the first quarter, ..., at most this many halvings (a
