@@ -40,7 +40,7 @@ __all__ = ["plan_many"]
 
 def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
               neighbours: Sequence[Sequence] | None = None, horizon=None,
-              terminals=None) -> list[Plan]:
+              terminals=None, local_search: bool = True) -> list[Plan]:
     """Plan N boids at ``t0`` (the batched form of :func:`planner.plan`).
 
     Parameters
@@ -56,6 +56,8 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
     horizon : float, optional
     terminals : (p_f (N, d), v_f (N, d)), optional
         Fixed terminal states; rows of NaN leave that boid's terminal state free.
+    local_search : bool
+        The drop search on touch-set plans with safety points, as in :func:`planner.plan`.
 
     Returns
     -------
@@ -116,7 +118,7 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
     # Step 4: the full search for whoever is left.
     for i in range(N):
         if plans[i] is None:
-            plans[i] = solve_problem(problems[i])
+            plans[i] = solve_problem(problems[i], local_search=local_search)
     return plans  # type: ignore[return-value]
 
 

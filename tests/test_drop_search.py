@@ -162,3 +162,15 @@ def test_local_search_keeps_the_limits_and_a_terminal_velocity(case, matched):
     if matched:
         vf = better.trajectory.velocity(case.t0 + prm.horizon)
         assert np.allclose(vf, kw["terminal"][1], atol=1e-8)
+
+
+def test_plan_many_passes_the_switch_on():
+    from planner.batched import plan_many
+
+    p0, v0, t0, H, centre, nbs = _detour()
+    for ls in (False, True):
+        [many] = plan_many(p0[None], v0[None], t0=t0, centres=[centre], params=DETOUR_PARAMS,
+                           neighbours=[nbs], horizon=H, local_search=ls)
+        one = plan(p0, v0, t0=t0, centre=centre, params=DETOUR_PARAMS, neighbours=nbs,
+                   horizon=H, local_search=ls)
+        assert many.energy == one.energy
