@@ -370,3 +370,41 @@ def test_squeezed_boid_gets_a_safe_plan_when_the_slack_plans_fail():
     free = _oracle(SQUEEZED_PLAN, replace(SQUEEZED_PARAMS, D=100.0), n=40)
     assert free.success
     assert out.energy >= free.energy - 0.02 * free.energy
+
+
+# The thorough search of the claim "Planner: uncertified plans vs optimum" (verification,
+# seed 0) found this case: k = 2, the boid passes a neighbour that hardly moves (speed
+# 1e-7 m/s) and touches its 2R disc once, at t = 1.77 s. The optimum slides round the disc
+# for a while, which a finite touch set cannot follow, so the plan costs 2.4 % more than the
+# transcription (4.101e-4 J against 4.003e-4 J; the two grids agree to 3e-13). The drop
+# search cannot help with one point. This pins the size of that known gap.
+STATIONARY = json.loads((Path(__file__).parent / "data" / "stationary_neighbour.json")
+                        .read_text())
+
+
+def test_a_pass_round_a_standing_neighbour_costs_a_little_more_than_the_optimum():
+    from verification.cases import PlanningCase
+    from verification.planning import case_centre, oracle_for
+    from verification.tolerances import ORACLE_ATOL, ORACLE_RTOL
+
+    def traj(t):
+        b = t["breaks"]
+        return Trajectory([PolynomialArc(b[k], b[k + 1], np.array(t["pieces"][k]))
+                           for k in range(len(b) - 1)])
+
+    c = STATIONARY
+    case = PlanningCase(np.array(c["p0"]), np.array(c["v0"]), c["t0"],
+                        tuple(traj(t) for t in c["neighbours"]),
+                        tuple(traj(t) for t in c["others"]), c["params"], c["kind"])
+    prm = Params(**case.params)
+    out = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case), params=prm,
+               neighbours=case.others)
+    assert out.status == "optimal" and not out.certified
+    margin, _, _ = exact.safety_margin(out.trajectory, case.others, prm.R)
+    assert margin >= -SAFETY_ATOL
+    ref = oracle_for(case)
+    assert ref.fine.success and ref.error < 1e-9
+    gap = out.energy / ref.energy - 1.0
+    # never below the transcription beyond the claim's tolerance, and not worse than the
+    # 2.4 % measured when it was found
+    assert -(ORACLE_RTOL + ORACLE_ATOL / ref.energy) <= gap <= 0.03, gap
