@@ -127,3 +127,37 @@ def test_with_a_neighbour_never_below_a_local_optimum(case, ang):
     if ok:
         best = min(ok, key=lambda o: o.energy)
         assert pl.energy >= best.energy - _slack(best)
+
+
+def _result(positions, centre):
+    """An OracleResult with the given node positions (only what the classifiers read)."""
+    n = positions.shape[0]
+    task = np.sum((positions - centre) ** 2, axis=1) - 1.0
+    z = np.zeros_like(positions)
+    return oracle.OracleResult(0.0, 0.0, np.linspace(0.0, 1.0, n), positions, z, z, centre,
+                               task, True, "")
+
+
+def test_contact_kinds_of_the_discs():
+    R = 0.5  # discs of radius 2R = 1 around the neighbour
+    ang = np.linspace(0.0, 1.0, 11)
+    far = np.full((11, 2), 5.0)
+    nb = np.zeros((1, 11, 2))
+    ring = np.stack([np.cos(ang), np.sin(ang)], axis=1)  # on the disc, turning by 1 rad
+    on_ring = _result(ring, far)
+    assert oracle.safety_contact_kind(on_ring, nb, R) == "slide"
+    fixed = np.tile([1.0, 0.0], (11, 1))  # on the disc, one direction
+    assert oracle.safety_contact_kind(_result(fixed, far), nb, R) == "fixed"
+    one = np.tile([2.0, 0.0], (11, 1))
+    one[6] = [1.0, 0.0]  # a single node on it
+    assert oracle.safety_contact_kind(_result(one, far), nb, R) == "touch"
+    assert oracle.safety_contact_kind(_result(far, far), nb, R) == "none"
+    # node 0 (the given state) never counts, and the strongest neighbour wins
+    start = np.tile([2.0, 0.0], (11, 1))
+    start[0] = [1.0, 0.0]
+    assert oracle.safety_contact_kind(_result(start, far), nb, R) == "none"
+    both = np.concatenate([np.full((1, 11, 2), -5.0), nb])  # one far away, one slid round
+    assert oracle.safety_contact_kind(_result(ring, far), both, R) == "slide"
+    # the task circle (radius 1 around the centre) with the same runs
+    assert oracle.contact_kind(_result(ring, np.zeros((11, 2))), 1.0) == "slide"
+    assert oracle.contact_kind(_result(fixed, np.zeros((11, 2))), 1.0) == "fixed"

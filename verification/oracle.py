@@ -44,7 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-__all__ = ["OracleResult", "OracleError", "solve", "solve_with_error", "contact_kind"]
+__all__ = ["OracleResult", "OracleError", "solve", "solve_with_error", "contact_kind",
+           "CONTACT_KINDS", "safety_contact_kind"]
 
 
 @dataclass(frozen=True)
@@ -345,8 +346,41 @@ def contact_kind(result: OracleResult, D: float, *, active_rtol: float = 1e-5,
         along which the direction of ``s = p - c`` turns by less than ``angle_atol``
         radians) or ``"slide"`` (a run along which it turns by more).
     """
-    g = result.task
-    active = g >= -active_rtol * D * D
+    active = result.task >= -active_rtol * D * D
+    return _run_kind(active, result.offsets, angle_atol)
+
+
+#: Contact kinds from the weakest to the strongest (what :func:`safety_contact_kind` ranks).
+CONTACT_KINDS: tuple[str, ...] = ("none", "touch", "fixed", "slide")
+
+
+def safety_contact_kind(result: OracleResult, neighbours, R: float, *,
+                        active_rtol: float = 1e-5, angle_atol: float = 0.02) -> str:
+    """How the transcribed optimum meets the neighbours' ``2R`` discs: the strongest of the
+    kinds of :func:`contact_kind` over the neighbours, each read off the offsets
+    ``p - p_j`` at the nodes where ``|p - p_j|^2 - 4R^2 <= active_rtol * 4R^2``.
+
+    Parameters
+    ----------
+    result : OracleResult
+    neighbours : array, shape (J, n + 1, d)
+        The neighbour positions at the nodes the problem was solved for.
+    R : float
+    """
+    best = "none"
+    for nb in np.asarray(neighbours, dtype=float):
+        off = result.positions - nb
+        active = np.sum(off * off, axis=1) - 4.0 * R * R <= active_rtol * 4.0 * R * R
+        kind = _run_kind(active, off, angle_atol)
+        if CONTACT_KINDS.index(kind) > CONTACT_KINDS.index(best):
+            best = kind
+    return best
+
+
+def _run_kind(active: np.ndarray, offsets: np.ndarray, angle_atol: float) -> str:
+    """The contact kind of the runs of ``active`` nodes (node 0, the given state, excluded),
+    with the turn of ``offsets`` along each run of three or more."""
+    active = np.array(active, dtype=bool)
     active[0] = False
     if not np.any(active):
         return "none"
@@ -362,15 +396,15 @@ def contact_kind(result: OracleResult, D: float, *, active_rtol: float = 1e-5,
             j += 1
         if j - k + 1 >= 3:
             kind = "fixed" if kind == "touch" else kind
-            if _turn(result, k, j) > angle_atol:
+            if _turn(offsets, k, j) > angle_atol:
                 return "slide"
         k = j + 1
     return kind
 
 
-def _turn(result: OracleResult, a: int, b: int) -> float:
-    """Largest angle between the offsets ``s = p - c`` at the nodes ``a..b``."""
-    s = result.offsets[a: b + 1]
+def _turn(offsets: np.ndarray, a: int, b: int) -> float:
+    """Largest angle between the offsets at the nodes ``a..b``."""
+    s = offsets[a: b + 1]
     u = s / np.linalg.norm(s, axis=1, keepdims=True)
     cosang = np.clip(u @ u.T, -1.0, 1.0)
     return float(np.max(np.arccos(cosang)))
