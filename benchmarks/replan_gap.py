@@ -18,7 +18,11 @@ coast and the better plan's control, keeping the cheaper successful one: a local
 too, so a negative gap means the planner found the better one, and the node constraints
 let the transcription cut a little into a disc between nodes, which biases it low. The
 script writes ``docs/replan_optimality.md``: the distribution of ``E_plan / E_oracle - 1``
-for both planners, the planner CPU time of both, and the worst cases.
+for both planners, overall and by how the transcription's optimum meets the discs
+(:func:`verification.oracle.safety_contact_kind`: a touch, a fixed contact arc, or an arc
+that slides round a disc), the cases above 1 % with the drop search solved again on 2x and
+4x the grid (the transcription's node constraints bias it low), the planner CPU time of
+both, and the worst cases.
 
 Usage::
 
@@ -73,14 +77,27 @@ def run_case(params, p0, v0, kw, grid: int) -> dict:
     times = t0 + np.linspace(0.0, H, grid + 1)
     centre = kw["centre"].position(times)
     nbs = np.stack([n.position(times) for n in kw["neighbours"]])
+    cheaper = min((a, b), key=lambda x: x.energy)
     best = None
-    for start in (None, min((a, b), key=lambda x: x.energy).trajectory.control(times)):
+    for start in (None, cheaper.trajectory.control(times)):
         o = oracle.solve(p0, v0, H, centre, D=params.D, R=params.R, neighbours=nbs, t0=t0,
                          initial=start)
         if o.success and (best is None or o.energy < best.energy):
             best = o
+    contact = None if best is None else oracle.safety_contact_kind(best, nbs, params.R)
+    finer = {}
+    if best is not None and b.energy > 1.01 * best.energy:
+        # Above 1 % with the drop search: solve on finer grids too (from the plan), to
+        # tell the planner's gap from the transcription's node constraints.
+        for m in (2 * grid, 4 * grid):
+            ts = t0 + np.linspace(0.0, H, m + 1)
+            o = oracle.solve(p0, v0, H, kw["centre"].position(ts), D=params.D, R=params.R,
+                             neighbours=np.stack([n.position(ts) for n in kw["neighbours"]]),
+                             t0=t0, initial=cheaper.trajectory.control(ts))
+            finer[m] = o.energy if o.success else None
     return {"flock": a.energy, "local": b.energy, "t_flock": ta, "t_local": tb,
             "status": (a.status, b.status), "oracle": None if best is None else best.energy,
+            "contact": contact, "finer": finer,
             "t0": t0, "neighbours": len(kw["neighbours"]), "hint": bool(kw.get("hint"))}
 
 
@@ -125,6 +142,53 @@ def report(rows: list, args, n_calls: int, n_safety: int, wall: float) -> str:
                    f"{int(np.sum(g < -0.01))} |")
     out += [
         "",
+        "## By contact of the transcription's optimum with the discs",
+        "",
+        "Read off the transcription as for the task circle in `docs/optimality.md`: `touch` "
+        "(isolated contacts with a neighbour's 2R disc), `fixed` (a contact arc along which "
+        "the direction of `p - p_j` stays within 0.02 rad), `slide` (an arc along which it "
+        "turns: the optimum slides round the disc, which no finite touch set follows), "
+        "`none` (no contact, the plan's touches notwithstanding); the strongest over the "
+        "neighbours.",
+        "",
+        "| contact | cases | median gap, flock | max | within 1% | median gap, drop search | "
+        "max | within 1% |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for kind in oracle.CONTACT_KINDS:
+        sel = [i for i, r in enumerate(ok) if r["contact"] == kind]
+        if not sel:
+            continue
+        gf, gl = gaps["flock"][sel], gaps["local"][sel]
+        out.append(f"| {kind} | {len(sel)} | {100 * np.median(gf):+.2f}% | "
+                   f"{100 * gf.max():+.2f}% | {np.mean(np.abs(gf) <= 0.01):.0%} | "
+                   f"{100 * np.median(gl):+.2f}% | {100 * gl.max():+.2f}% | "
+                   f"{np.mean(np.abs(gl) <= 0.01):.0%} |")
+    above = [r for r in ok if r["finer"]]
+    if above:
+        m1, m2 = 2 * args.grid, 4 * args.grid
+        out += [
+            "",
+            "## Cases above 1 % with the drop search, on finer grids",
+            "",
+            "The transcription constrains the discs at its nodes only, so between nodes it may "
+            "cut into a disc a little, which a plan that costs almost nothing feels most. "
+            f"These cases are solved again on {m1} and {m2} intervals (started from the plan); "
+            "a gap that shrinks there is the transcription's, not the planner's.",
+            "",
+            f"| t0 | E drop search | gap on {args.grid} | on {m1} | on {m2} |",
+            "|---|---|---|---|---|",
+        ]
+
+        def cell(r, m):
+            e = r["finer"].get(m)
+            return "failed" if e is None else f"{r['local'] / e - 1:+.1%}"
+
+        for r in sorted(above, key=lambda r: r["t0"]):
+            out.append(f"| {r['t0']:.2f} | {r['local']:.3g} | "
+                       f"{r['local'] / r['oracle'] - 1:+.1%} | {cell(r, m1)} | {cell(r, m2)} |")
+    out += [
+        "",
         "## Planner CPU time per call",
         "",
         "| planner | median | 90% | max | total |",
@@ -148,13 +212,13 @@ def report(rows: list, args, n_calls: int, n_safety: int, wall: float) -> str:
         "node constraints are worth a few 1e-5 J there), so the cases are ranked by "
         "`E_plan - E_oracle`.",
         "",
-        "| t0 | neighbours | hint | E flock (gap) | E drop search (gap) | E oracle |",
-        "|---|---|---|---|---|---|",
+        "| t0 | neighbours | hint | contact | E flock (gap) | E drop search (gap) | E oracle |",
+        "|---|---|---|---|---|---|---|",
     ]
     worst = sorted(ok, key=lambda r: -(r["flock"] - r["oracle"]))[:8]
     for r in worst:
         out.append(f"| {r['t0']:.2f} | {r['neighbours']} | {'yes' if r['hint'] else 'no'} | "
-                   f"{r['flock']:.5f} ({r['flock'] / r['oracle'] - 1:+.1%}) | "
+                   f"{r['contact']} | {r['flock']:.5f} ({r['flock'] / r['oracle'] - 1:+.1%}) | "
                    f"{r['local']:.5f} ({r['local'] / r['oracle'] - 1:+.1%}) | "
                    f"{r['oracle']:.5f} |")
     return "\n".join(out) + "\n"
