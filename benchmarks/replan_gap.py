@@ -68,20 +68,28 @@ def _timed(ctl: HybridPlanner, p0, v0, kw):
     return out, time.process_time() - t
 
 
+def _transcription(params, p0, v0, kw, grid: int, start=None):
+    """The oracle on ``grid`` intervals of the call ``kw`` (from the control of the plan
+    ``start``, or the coast), and the neighbour positions at its nodes."""
+    t0, H = kw["t0"], kw["horizon"]
+    times = t0 + np.linspace(0.0, H, grid + 1)
+    nbs = np.stack([n.position(times) for n in kw["neighbours"]])
+    o = oracle.solve(p0, v0, H, kw["centre"].position(times), D=params.D, R=params.R,
+                     neighbours=nbs, t0=t0,
+                     initial=None if start is None else start.trajectory.control(times))
+    return o, nbs
+
+
 def run_case(params, p0, v0, kw, grid: int) -> dict:
     flock = HybridPlanner(params)
     local = HybridPlanner(params, local_search=True)
     a, ta = _timed(flock, p0, v0, kw)
     b, tb = _timed(local, p0, v0, kw)
-    t0, H = kw["t0"], kw["horizon"]
-    times = t0 + np.linspace(0.0, H, grid + 1)
-    centre = kw["centre"].position(times)
-    nbs = np.stack([n.position(times) for n in kw["neighbours"]])
+    t0 = kw["t0"]
     cheaper = min((a, b), key=lambda x: x.energy)
     best = None
-    for start in (None, cheaper.trajectory.control(times)):
-        o = oracle.solve(p0, v0, H, centre, D=params.D, R=params.R, neighbours=nbs, t0=t0,
-                         initial=start)
+    for start in (None, cheaper):
+        o, nbs = _transcription(params, p0, v0, kw, grid, start)
         if o.success and (best is None or o.energy < best.energy):
             best = o
     contact = None if best is None else oracle.safety_contact_kind(best, nbs, params.R)
@@ -90,10 +98,7 @@ def run_case(params, p0, v0, kw, grid: int) -> dict:
         # Above 1 % with the drop search: solve on finer grids too (from the plan), to
         # tell the planner's gap from the transcription's node constraints.
         for m in (2 * grid, 4 * grid):
-            ts = t0 + np.linspace(0.0, H, m + 1)
-            o = oracle.solve(p0, v0, H, kw["centre"].position(ts), D=params.D, R=params.R,
-                             neighbours=np.stack([n.position(ts) for n in kw["neighbours"]]),
-                             t0=t0, initial=cheaper.trajectory.control(ts))
+            o, _ = _transcription(params, p0, v0, kw, m, cheaper)
             finer[m] = o.energy if o.success else None
     return {"flock": a.energy, "local": b.energy, "t_flock": ta, "t_local": tb,
             "status": (a.status, b.status), "oracle": None if best is None else best.energy,

@@ -461,14 +461,12 @@ class _Planning:
             added: list[int] = []
             rejected = ""
             for rnd in range(HORIZON_ROUNDS + 1):
-                made = None
+                result = None  # a worker's plan, when it used this boid's predictions
                 if rnd == 0 and ahead is not None:
                     used, made = next(ahead)
-                    if not _same(used, others):
-                        made = None
-                if made is not None:
-                    result = made
-                else:
+                    if _same(used, others):
+                        result = made
+                if result is None:
                     result = self.controller.plan(p0s[q], v0s[q], t0=t, centre=centres[q],
                                                   neighbours=others, horizon=self.H,
                                                   **self.hint_kwargs(i, safety))

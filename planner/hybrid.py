@@ -332,12 +332,13 @@ def _deep(problem: Problem, point: Point) -> bool:
     return float(np.linalg.norm(x - q)) < problem.params.R
 
 
-def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (), drop: bool = True
+def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
+                     local_search: bool = True
                      ) -> tuple[list[tuple[cd.Candidate, Check]], list]:
     """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
     (the check is ``None`` for a coast known infeasible from its end point when the
     terminal touch won: it was not needed). ``hint``: points (:func:`hint_points`) to start
-    the touch-set search from; ``drop``: run the drop search on the cheapest touch-set
+    the touch-set search from; ``local_search``: run the drop search on the cheapest touch-set
     plan with safety points; see :func:`solve_problem`."""
     feasible: list[tuple[cd.Candidate, Check]] = []
     rejected: list[tuple[cd.Candidate, Check]] = []
@@ -403,7 +404,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (), drop: bool 
             tsj = plan_touch_set(problem, initial, normals=one)
             if consider(_touch_candidate(problem, tsj), tsj.check):
                 break
-    if drop:
+    if local_search:
         touch = [c for c, _ in feasible if c.structure.startswith("touch-set") and
                  any(p.kind == "safety" for p in c.points)]
         if touch:
