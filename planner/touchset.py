@@ -65,7 +65,7 @@ from .plan_tolerances import (
 )
 
 __all__ = ["Point", "TouchSet", "SEED_KINDS", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
-           "search_sides", "terminal_points"]
+           "search_sides", "solve_points", "terminal_points"]
 
 #: Point kinds that can seed an exchange iteration (the constraint touches of an earlier
 #: plan; the terminal condition and the control knots are rebuilt by every iteration).
@@ -636,6 +636,22 @@ def _prune(s: _Solved) -> list:
     m = _multipliers(s)
     return [p for p, mk in zip(s.points, m, strict=True)
             if mk > 0.0 or p.kind in TERMINAL_KINDS + ("knot",)]
+
+
+def solve_points(problem: Problem, points: tuple[Point, ...]) -> TouchSet:
+    """The plan through exactly ``points``: one finite problem solved (cold) and its plan
+    checked exactly, with no exchange iteration (no point moved, added or dropped).
+
+    The least work any plan over these points takes; ``feasible`` says whether they were
+    enough. The points keep their times and (safety) normals; add
+    :func:`terminal_points` for a fixed terminal state.
+    """
+    s = _solve(problem, list(points), None)
+    pieces, arcs, chk = _built(problem, s, None)
+    bad = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
+    ok = not bad and not _violations(problem, chk, True)
+    cert = ok and not any(p.kind in ("safety", "control", "knot") for p in s.points)
+    return TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok, cert, False, bad, 1)
 
 
 def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
