@@ -204,23 +204,21 @@ def from_trajectory(traj: Trajectory, t0: float, tf: float) -> Pieces:
                             t0, tf)
 
 
-def _coast_tails(breaks: np.ndarray, coeffs: np.ndarray, tf: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Append a coasting piece from the end state up to ``tf``."""
-    h = breaks[-1] - breaks[-2]
-    c = coeffs[-1]
-    pe = c[-1].copy()
-    for i in range(c.shape[0] - 2, -1, -1):
-        pe = pe * h + c[i]
-    dc = c[1:] * np.arange(1, c.shape[0])[:, None] if c.shape[0] > 1 else np.zeros_like(c)
-    ve = dc[-1].copy()
-    for i in range(dc.shape[0] - 2, -1, -1):
-        ve = ve * h + dc[i]
-    m1 = max(coeffs.shape[1], 2)
-    coeffs = pad_degree(coeffs, m1)
-    tail = np.zeros((1, m1, coeffs.shape[2]))
-    tail[0, 0], tail[0, 1] = pe, ve
-    return np.append(breaks, tf), np.concatenate([coeffs, tail])
+def _end_states(last: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position and velocity at ``sigma = h_r`` of every piece ``last[r]`` (rows
+    ``(m + 1, d)``), by Horner's rule on all rows at once: row by row the same operations,
+    in the same order, as on each piece alone."""
+    m = last.shape[1]
+    hc = h[:, None]
+    pe = last[:, -1]
+    for i in range(m - 2, -1, -1):
+        pe = pe * hc + last[:, i]
+    if m == 1:
+        return pe, np.zeros_like(pe)
+    ve = last[:, -1] * (m - 1)
+    for i in range(m - 2, 0, -1):
+        ve = ve * hc + last[:, i] * i
+    return pe, ve
 
 
 def stack_on_grid(parts, t0: float, tf: float, names=None
@@ -251,6 +249,7 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
     parts = list(parts)
     single = True  # every motion is one piece covering the horizon
     starts_at = []
+    short_parts = []  # motions that end before tf: a coasting piece is appended
     late, short = t0 + tol, tf - tol
     m1 = 0
     for j, (b, c) in enumerate(parts):
@@ -261,7 +260,7 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
                              f"t0={t0!r}")
         starts_at.append(bl[0])
         if bl[-1] < short:
-            parts[j] = b, c = _coast_tails(b, c, tf)
+            short_parts.append(j)
             single = False
         elif len(bl) != 2:
             single = False
@@ -273,6 +272,18 @@ def stack_on_grid(parts, t0: float, tf: float, names=None
         if any(h):
             allc = shift(allc, np.array(h))
         return np.array([t0, tf]), allc[:, None]
+    if short_parts:
+        # Coast each short motion from its end state up to tf (all of them at once).
+        m1 = max(m1, 2)
+        last = np.stack([pad_degree(parts[j][1][-1:], m1)[0] for j in short_parts])
+        h = np.array([float(parts[j][0][-1]) - float(parts[j][0][-2]) for j in short_parts])
+        pe, ve = _end_states(last, h)
+        tails = np.zeros((len(short_parts), 1, m1, last.shape[2]))
+        tails[:, 0, 0], tails[:, 0, 1] = pe, ve
+        for k, j in enumerate(short_parts):
+            b, c = parts[j]
+            parts[j] = (np.concatenate((b, (tf,))),
+                        np.concatenate([pad_degree(c, m1), tails[k]]))
     allb = np.concatenate([b for b, _ in parts])
     inner = allb[(allb > t0 + tol) & (allb < tf - tol)]
     grid = np.unique(np.concatenate(([t0], inner, [tf])))
