@@ -6,7 +6,9 @@ neighbours are at least ``2R`` away. Reported, all measured in this one run:
 
 * median and worst wall time of one :func:`planner.hybrid.plan` call (and CPU time), overall
   and by the structure of the winning plan, and the touch-set cases again without the drop
-  search (``local_search=False``, the flock's default) with the energy it saves;
+  search (``local_search=False``, the flock's default) with the energy it saves, and the
+  floor of a touch-set plan (the problem built, one solve of its final touch points and one
+  exact check, :func:`planner.touchset.solve_points`) against the oracle;
 * the oracle (:mod:`verification.oracle`, one grid, neighbours included, same constraints) on
   a subset of the same cases, and the per-case ratio oracle time / planner time;
 * :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid,
@@ -38,9 +40,11 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from planner import touch  # noqa: E402
 from planner.batched import plan_many  # noqa: E402
-from planner.hybrid import plan  # noqa: E402
+from planner.hybrid import plan, prepare  # noqa: E402
 from planner.params import Params  # noqa: E402
+from planner.touchset import solve_points  # noqa: E402
 from primitives import Cubic, Trajectory, mean_trajectory  # noqa: E402
 from verification import oracle  # noqa: E402
 
@@ -77,11 +81,15 @@ def batched_against_single(cases, params):
     """``(plans of plan_many, its seconds, seconds of one plan call per case)``."""
     if not cases:
         return [], 0.0, 0.0
+    # Each timing starts from an empty Gram-matrix cache: the second run would otherwise
+    # find the first one's finite problems there.
+    touch._gram.cache_clear()
     t = time.perf_counter()
     many = plan_many(np.array([x[0] for x in cases]), np.array([x[1] for x in cases]),
                      t0=0.0, centres=[x[2] for x in cases], params=params,
                      neighbours=[x[3] for x in cases])
     t_many = time.perf_counter() - t
+    touch._gram.cache_clear()
     t = time.perf_counter()
     for p0, v0, c, nb in cases:
         plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
@@ -113,17 +121,24 @@ def main(argv=None) -> int:
         plans.append(pl)
     wall, cpu = np.array(wall), np.array(cpu)
     # The touch-set cases once more without the drop search (the flock's default).
-    plain_t, plain_rel = [], []
-    for (p0, v0, c, nb), s, pl in zip(cases, structs, plans, strict=True):
+    # And the least any plan over the final touch points costs: the problem built, one
+    # finite problem solved and its plan checked exactly (planner.touchset.solve_points).
+    plain_t, plain_rel, floor_t = [], [], {}
+    for i, ((p0, v0, c, nb), s, pl) in enumerate(zip(cases, structs, plans, strict=True)):
         if s != "touch-set":
             continue
         t = time.perf_counter()
         q = plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb, local_search=False)
         plain_t.append(time.perf_counter() - t)
         plain_rel.append((pl.energy - q.energy) / max(q.energy, 1e-12))
+        touch._gram.cache_clear()  # the plans above solved these very points
+        t = time.perf_counter()
+        solve_points(prepare(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb),
+                     pl.touch_points)
+        floor_t[i] = time.perf_counter() - t
     plain_t, plain_rel = np.array(plain_t), np.array(plain_rel)
 
-    ratios, ratios_cpu, orc_times = [], [], []
+    ratios, ratios_cpu, orc_times, floor_ratios = [], [], [], []
     for i in range(min(args.oracle_cases, len(cases))):
         p0, v0, c, nb = cases[i]
         times = np.linspace(0.0, T, args.grid + 1)
@@ -133,6 +148,8 @@ def main(argv=None) -> int:
         dc = time.process_time() - tc
         dt = time.perf_counter() - t
         orc_times.append(dt)
+        if i in floor_t:
+            floor_ratios.append(dt / floor_t[i])
         ratios.append(dt / wall[i])
         ratios_cpu.append(dc / max(cpu[i], 1e-9))
 
@@ -191,6 +208,14 @@ def main(argv=None) -> int:
           f"median {orc:.3f} s; ratio oracle/planner per case (wall) median "
           f"{np.median(r):.0f}x, smallest {r.min():.0f}x; (CPU) median {np.median(rc):.0f}x, "
           f"smallest {rc.min():.0f}x")
+    if floor_t:
+        ft = np.array(list(floor_t.values()))
+        fr = np.array(floor_ratios) if floor_ratios else np.full(1, np.nan)
+        print(f"touch-set floor (problem built, one solve of the plan's final touch points, "
+              f"one exact check; planner.touchset.solve_points) on {ft.size} cases: median "
+              f"{np.median(ft) * 1e6:.0f} us, worst {ft.max() * 1e6:.0f} us; oracle/floor on "
+              f"the {len(floor_ratios)} touch-set oracle cases: median {np.median(fr):.0f}x, "
+              f"largest {fr.max():.0f}x")
     print(f"\nplan_many on {len(cases)} boids: {t_many * 1e3:.1f} ms; {len(cases)} plan calls: "
           f"{t_single * 1e3:.1f} ms; speed-up {t_single / t_many:.2f}x; same plans: {same}")
     if easy:
