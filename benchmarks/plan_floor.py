@@ -89,11 +89,6 @@ def measure(params, call) -> dict:
     return row
 
 
-def _cost(r: dict, key: str) -> float:
-    """A call's time at a level: touch-set plans at ``key``, the other calls as flown."""
-    return r[key] if r["touch"] else r["flown"]
-
-
 def oracle_ratios(params, calls, rows, args) -> list:
     """``(oracle, flown, once)`` CPU seconds on a seeded sample of the touch-set calls: the
     direct transcription (:mod:`verification.oracle`, ``--grid`` intervals, the task and every
@@ -188,18 +183,17 @@ def report(rows: list, args, wall: float, ratios: list) -> str:
         "|---|---|---|---|---|---|",
     ]
 
-    def part(key, touch_only):
-        def cost(r):
-            if r["touch"]:
-                return r[key] if touch_only is not False else 0.0
-            return 0.0 if touch_only else r["flown"]
+    def projected(cost) -> float:
+        """Seconds of N = TARGET_N over TARGET_SECONDS with ``cost(row)`` per call."""
         return (TARGET_N * np.mean([cost(r) for r in first]) +
                 (calls - TARGET_N) * np.mean([cost(r) for r in later]))
 
-    floor = None
+    def touch_part(key):
+        return projected(lambda r: r[key] if r["touch"] else 0.0)
+
+    ot = projected(lambda r: 0.0 if r["touch"] else r["flown"])
     for name, key in levels:
-        ts, ot = part(key, True), part(key, False)
-        floor = ts
+        ts = touch_part(key)
         lines.append(f"| {name} | {ts:,.0f} | {ot:,.0f} | {ts + ot:,.0f} |"
                      f" {(ts + ot) / CORES:,.0f} | {TARGET_WALL:g} |")
     lines += [
@@ -208,9 +202,9 @@ def report(rows: list, args, wall: float, ratios: list) -> str:
         " the cost of each kind of call are those of this run. The touch-set column of the"
         " last row is a floor, not a plan: it solves each touch-set plan's final point set"
         " once, with no search, so any planner built on this finite-problem solver and this"
-        f" exact check spends at least that long on them ({floor:,.0f} s in one process,"
-        f" {floor / CORES:,.0f} s on {CORES} cores) before its other calls and the rest of"
-        " the loop.",
+        f" exact check spends at least that long on them ({touch_part('once'):,.0f} s in one"
+        f" process, {touch_part('once') / CORES:,.0f} s on {CORES} cores) before its other"
+        " calls and the rest of the loop.",
         "",
     ]
     return "\n".join(lines)

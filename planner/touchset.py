@@ -562,6 +562,18 @@ def _terminal_ok(problem: Problem, pieces: pc.Pieces) -> bool:
     return bool(ok)
 
 
+def _unmet(problem: Problem, s: _Solved, pieces: pc.Pieces) -> bool:
+    """The points of ``s`` cannot be met: the dual diverged, or the fixed terminal state is
+    missed (a singular saddle solve)."""
+    return bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
+
+
+def _relaxation(points) -> bool:
+    """A plan over ``points`` is the optimum of a relaxation of Problem 1: no safety
+    half-space, control-limit point or control knot among them."""
+    return not any(p.kind in ("safety", "control", "knot") for p in points)
+
+
 def terminal_points(problem: Problem) -> tuple[Point, ...]:
     """The points a plan of ``problem`` starts from: none for a free terminal state, the
     terminal state, or the terminal velocity alone (``problem.terminal = (None, v_f)``)."""
@@ -648,9 +660,9 @@ def solve_points(problem: Problem, points: tuple[Point, ...]) -> TouchSet:
     """
     s = _solve(problem, list(points), None)
     pieces, arcs, chk = _built(problem, s, None)
-    bad = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
+    bad = _unmet(problem, s, pieces)
     ok = not bad and not _violations(problem, chk, True)
-    cert = ok and not any(p.kind in ("safety", "control", "knot") for p in s.points)
+    cert = ok and _relaxation(s.points)
     return TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok, cert, False, bad, 1)
 
 
@@ -796,14 +808,14 @@ def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, u
     for _ in range(TOUCH_MAX_ROUNDS):
         rounds += 1
         pieces, arcs, chk = _built(problem, s, task_from)
-        if (s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces):
+        if _unmet(problem, s, pieces):
             return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points),
                                            False, False, False, True, rounds))
         viol = _violations(problem, chk, use_safety, use_task)
         warm = _warm_dict(s)
         if not viol:
             active = _prune(s)
-            cert = not any(p.kind in ("safety", "control", "knot") for p in active)
+            cert = _relaxation(active)
             best = _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(active), True,
                                            cert, False, False, rounds))
             has_safety = any(p.kind == "safety" for p in active)
@@ -875,7 +887,7 @@ def _exchange(problem: Problem, initial, use_safety: bool, normals, task_from, u
         s = _solve(problem, points, warm)
     if not use_task:
         pieces, arcs, chk = _built(problem, s, task_from)
-        bad = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
+        bad = _unmet(problem, s, pieces)
         ok = not bad and not _violations(problem, chk, use_safety, False)
         return _cheaper(best, TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), ok,
                                        False, False, bad, rounds))
@@ -903,7 +915,7 @@ def _shrink(problem: Problem, s: _Solved, use_safety: bool, task_from, rounds) -
     feasible: the fallback for an optimum that slides along one of the circles."""
     pieces, arcs, chk = _built(problem, s, task_from)
     viol = _violations(problem, chk, use_safety)
-    infeasible = bool(s.sol is not None and s.sol.infeasible) or not _terminal_ok(problem, pieces)
+    infeasible = _unmet(problem, s, pieces)
     if not viol and not infeasible:
         return TouchSet(pieces, arcs, s.energy, chk, tuple(s.points), True, False, False,
                         False, rounds)
