@@ -1,0 +1,130 @@
+"""A fingerprint of what the planner and the flock compute, to show a refactor changes nothing.
+
+Two workloads, both deterministic:
+
+* the single-boid cases of ``bench_planner.py`` (``--cases`` of them, seed ``--seed``): one
+  :func:`planner.plan` call each, against six neighbours with cubic plans and their mean as
+  the centre;
+* a default flock (``FlockConfig.default()`` with ``--n`` boids for ``--duration`` simulated
+  seconds, seed ``--seed``), every controller call recorded, and its event log.
+
+Each plan is reduced to its status, its arc kinds and its energy rounded to ``1e-12``
+(relative to one joule: ``round(energy, 12)``); the flock adds each event's time, boid and
+kind. The script prints one SHA-256 per workload and, with ``--check FILE``, compares them
+with a recorded JSON file (exit status 1 on a difference, with the first differing row);
+``--record FILE`` writes that file.
+
+Usage::
+
+    python benchmarks/behaviour_hash.py [--cases 200] [--n 30] [--duration 2] [--seed 0]
+        [--record FILE | --check FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from bench_planner import D, R, T, make_case  # noqa: E402
+
+from planner import FlockConfig, HybridPlanner, Params, plan, simulate  # noqa: E402
+
+
+def _row(result) -> list:
+    kinds = list(getattr(result, "kinds", ()) or ())
+    energy = float(getattr(result, "energy", np.nan))
+    return [str(result.status), kinds, round(energy, 12)]
+
+
+def planner_rows(cases: int, seed: int) -> list:
+    """One row per ``bench_planner.py`` case."""
+    rng = np.random.default_rng(seed)
+    params = Params(R=R, D=D, horizon=T)
+    rows = []
+    for _ in range(cases):
+        p0, v0, centre, nbs = make_case(rng)
+        rows.append(_row(plan(p0, v0, t0=0.0, centre=centre, params=params, neighbours=nbs)))
+    return rows
+
+
+class _Recording:
+    """The flock's default controller, recording every plan it returns."""
+
+    def __init__(self, inner: HybridPlanner):
+        self.inner = inner
+        self.warm_start = inner.warm_start
+        self.rows: list = []
+
+    def plan(self, p0, v0, **kw):
+        out = self.inner.plan(p0, v0, **kw)
+        self.rows.append([round(float(kw["t0"]), 12)] + _row(out))
+        return out
+
+
+def flock_rows(n: int, duration: float, seed: int) -> list:
+    """One row per controller call of a default flock, then one per event."""
+    config = dataclasses.replace(FlockConfig.default(), n=n, duration=duration, seed=seed)
+    ctl = HybridPlanner(config.params(), terminal=config.terminal,
+                        warm_start=config.warm_start, local_search=config.local_search)
+    rec = _Recording(ctl)
+    result = simulate(config, controller=rec)
+    events = [[round(float(e.time), 12), int(e.boid), str(e.kind)] for e in result.events]
+    return rec.rows + [["event"] + e for e in events]
+
+
+def digest(rows: list) -> str:
+    return hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--n", type=int, default=30)
+    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--seed", type=int, default=0)
+    group = ap.add_mutually_exclusive_group()
+    group.add_argument("--record", type=pathlib.Path)
+    group.add_argument("--check", type=pathlib.Path)
+    args = ap.parse_args(argv)
+
+    found = {"planner": planner_rows(args.cases, args.seed),
+             "flock": flock_rows(args.n, args.duration, args.seed)}
+    for name, rows in found.items():
+        print(f"{name}: {len(rows)} rows, sha256 {digest(rows)}")
+    if args.record is not None:
+        data = {"args": {"cases": args.cases, "n": args.n, "duration": args.duration,
+                         "seed": args.seed},
+                "digests": {k: digest(v) for k, v in found.items()}, "rows": found}
+        args.record.write_text(json.dumps(data, indent=0) + "\n")
+        print(f"recorded {args.record}")
+    if args.check is not None:
+        ref = json.loads(args.check.read_text())
+        status = 0
+        for name, rows in found.items():
+            old = ref["rows"][name]
+            if digest(rows) == ref["digests"][name]:
+                print(f"{name}: same as recorded")
+                continue
+            status = 1
+            first = next((i for i, (a, b) in enumerate(zip(old, rows, strict=False)) if a != b),
+                         min(len(old), len(rows)))
+            print(f"{name}: DIFFERS ({len(old)} recorded rows, {len(rows)} now); first "
+                  f"difference at row {first}:")
+            print(f"  recorded: {old[first] if first < len(old) else None}")
+            print(f"  now:      {rows[first] if first < len(rows) else None}")
+        return status
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
