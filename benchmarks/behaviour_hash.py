@@ -86,6 +86,37 @@ def digest(rows: list) -> str:
     return hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()
 
 
+def compare(old: list, new: list, rtol: float = 1e-9) -> str:
+    """How two row lists differ: rows equal, equal but for energies within ``rtol``
+    (relative), and the others by kind, up to the first row where the call sequences part
+    (a flock whose plans differ makes other calls after that)."""
+    same = close = lower = higher = other = 0
+    first = None
+    for i, (a, b) in enumerate(zip(old, new, strict=False)):
+        if a == b:
+            same += 1
+            continue
+        if first is None:
+            first = i
+        if a[:-1] != b[:-1] or not isinstance(a[-1], float):
+            other += 1
+            if a[:1] != b[:1] or a[0] == "event":  # the sequences part here
+                break
+            continue
+        if abs(a[-1] - b[-1]) <= rtol * max(1.0, abs(a[-1])):
+            close += 1
+        elif b[-1] < a[-1]:
+            lower += 1
+        else:
+            higher += 1
+    text = (f"{len(old)} rows recorded, {len(new)} now; compared up to row {i}: {same} equal, "
+            f"{close} with energies within {rtol:g}, {lower} lower, {higher} higher, {other} "
+            f"with another status or structure")
+    if first is not None:
+        text += f"; first difference at row {first}: {old[first]} -> {new[first]}"
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=200)
@@ -111,17 +142,11 @@ def main(argv=None) -> int:
         ref = json.loads(args.check.read_text())
         status = 0
         for name, rows in found.items():
-            old = ref["rows"][name]
             if digest(rows) == ref["digests"][name]:
                 print(f"{name}: same as recorded")
                 continue
             status = 1
-            first = next((i for i, (a, b) in enumerate(zip(old, rows, strict=False)) if a != b),
-                         min(len(old), len(rows)))
-            print(f"{name}: DIFFERS ({len(old)} recorded rows, {len(rows)} now); first "
-                  f"difference at row {first}:")
-            print(f"  recorded: {old[first] if first < len(old) else None}")
-            print(f"  now:      {rows[first] if first < len(rows) else None}")
+            print(f"{name}: DIFFERS from the record; {compare(ref['rows'][name], rows)}")
         return status
     return 0
 

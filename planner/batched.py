@@ -25,11 +25,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from primitives import kernels
+from primitives import pieces as pc
 from primitives._validate import finite_array
 from primitives.arcs import Cubic
 
 from . import candidates as cd
-from . import pieces as pc
 from .feasibility import check_many
 from .hybrid import _finish, _initial_state, _problem, prepare, solve_problem
 from .params import Params

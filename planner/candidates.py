@@ -24,12 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from primitives import kernels
+from primitives import pieces as pc
 from primitives.arcs import Arc, Coast, Cubic, PolynomialArc
 from primitives.junctions import tracking_entries
 from primitives.tracking import SafetyTracking, TaskTracking
 from primitives.trajectory import Trajectory
 
-from . import pieces as pc
 from .feasibility import Problem
 
 __all__ = ["Candidate", "coast", "coast_end_offset", "terminal_touch", "boundary_bvp",

@@ -16,9 +16,9 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from primitives import pieces as pc
 from primitives.trajectory import Trajectory
 
-from . import pieces as pc
 from .flock_config import TERMINALS
 from .hybrid import plan, prepare, solve_problem
 

@@ -6,7 +6,7 @@ built once per call of :func:`planner.plan`; :func:`check` then answers, for a c
 given as polynomial pieces, the largest task value ``g = |p - c|^2 - D^2``, the smallest
 safety margin ``|p_j - p|^2 - 4R^2`` (and with whom), the largest speed and control, each
 with the time it happens. Values come from real polynomial roots on the merged breakpoints
-(:mod:`planner.extrema`), never from sampling; when only feasibility is asked, Bernstein
+(:mod:`primitives.bounds`), never from sampling; when only feasibility is asked, Bernstein
 bounds settle most pieces without any root.
 """
 
@@ -18,8 +18,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import extrema
-from . import pieces as pc
+from primitives import pieces as pc
+from primitives import polynomial as poly
+from primitives.bounds import grouped_max_lists, powers, upper_bounds
+
 from .params import Params
 from .plan_tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
 
@@ -185,8 +187,7 @@ def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
     m1 = max(plan.coeffs.shape[1], refs.shape[2])
     P = pc.on_grid(plan, grid, m1, copy=False)
     if grid is not pgrid:
-        idx = np.clip(np.searchsorted(pgrid, 0.5 * (grid[:-1] + grid[1:]), side="right") - 1,
-                      0, pgrid.shape[0] - 2)
+        idx = pc.locate(pgrid, 0.5 * (grid[:-1] + grid[1:]))
         h = np.tile(grid[:-1] - pgrid[idx], refs.shape[0])
         refs = pc.shift(refs[:, idx].reshape((-1,) + refs.shape[2:]), h).reshape(
             (refs.shape[0], idx.shape[0]) + refs.shape[2:])
@@ -222,10 +223,10 @@ class _Layout:
     scales: dict = field(default_factory=dict)  # scale(q) at q, offsets(q) at -q
 
     def scale(self, q: int) -> np.ndarray:
-        """``h[:, None] ** arange(q)`` for :func:`extrema.bernstein` (kept per ``q``)."""
+        """``h[:, None] ** arange(q)`` for :func:`primitives.bounds.bernstein` (kept per ``q``)."""
         out = self.scales.get(q)
         if out is None:
-            out = extrema.powers(self.h, q)
+            out = powers(self.h, q)
             out.setflags(write=False)
             self.scales[q] = out
         return out
@@ -289,7 +290,7 @@ def _layout(R: float, D: float, v_max: float | None, u_max: float | None, hl: tu
 
 @dataclass(slots=True)
 class _Rows:
-    """The constraint polynomials of one candidate, ready for :func:`extrema.grouped_max`.
+    """The constraint polynomials of one candidate, ready for :func:`primitives.bounds.grouped_max`.
 
     ``blocks`` hold the rows of the groups of ``layout`` in order (the task and safety rows
     may share one block)."""
@@ -352,7 +353,7 @@ def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
             piece = local if r.task_rows is None else int(r.task_rows[local])
             if r.end_only:
                 h = r.grid[-1:] - r.grid[-2:-1]
-                task = float(extrema.poly_values(r.g[piece:piece + 1], h)[0])
+                task = float(poly.rowval(r.g[piece:piece + 1], h)[0])
                 task_t = float(r.grid[-1])
             else:
                 task, task_t = vals[k], r.gl[piece] + taus[k]
@@ -398,7 +399,7 @@ def _evaluate(all_rows: list[_Rows]) -> list[Check]:
         floors = [s for x in lays for s in x.floors]
         decide = [s for x in lays for s in x.decide]
         strides = [s for x in lays for s in x.strides]
-    vals, taus, rows = extrema.grouped_max_lists(f_all, h_all, bounds, floors, decide,
+    vals, taus, rows = grouped_max_lists(f_all, h_all, bounds, floors, decide,
                                                  strides, scale=scale, hl=hl)
     out, k = [], 0
     for r in all_rows:
@@ -429,7 +430,7 @@ def check(problem: Problem, plan: pc.Pieces, *, exact: bool = True,
 
     Notes
     -----
-    All constraints go through one :func:`planner.extrema.grouped_max` call: the task
+    All constraints go through one :func:`primitives.bounds.grouped_max` call: the task
     ``g``, ``4R^2 - |p - p_j|^2`` for every neighbour (its maximum is minus the smallest
     margin), ``|v|^2`` and ``|u|^2``, each scalar polynomial on each merged piece.
     """
@@ -458,19 +459,19 @@ def slack_integral(problem: Problem, plan: pc.Pieces) -> float:
     h = np.diff(grid)
     g = pc.sqnorm(P - refs[0])
     g[:, 0] -= problem.params.D ** 2
-    ub = extrema.upper_bounds(g, h)
+    ub = upper_bounds(g, h)
     rows = np.nonzero(ub > 0.0)[0]
     if rows.size == 0:
         return 0.0
     total = 0.0
-    roots = extrema.real_roots_batch(g[rows], h[rows])
+    roots = poly.real_roots_batch(g[rows], 0.0, h[rows])
     q = g.shape[1]
     integ = np.concatenate([np.zeros((g.shape[0], 1)), g / np.arange(1, q + 1)], axis=1)
     for n, r in enumerate(rows):
         pts = np.concatenate(([0.0], np.sort(roots[n][~np.isnan(roots[n])]), [h[r]]))
         pts = np.unique(pts)
         mid = 0.5 * (pts[:-1] + pts[1:])
-        vals = extrema.poly_values(np.repeat(g[r:r + 1], mid.shape[0], 0), mid)
-        F = extrema.poly_values(np.repeat(integ[r:r + 1], pts.shape[0], 0), pts)
+        vals = poly.rowval(np.repeat(g[r:r + 1], mid.shape[0], 0), mid)
+        F = poly.rowval(np.repeat(integ[r:r + 1], pts.shape[0], 0), pts)
         total += float(np.sum(np.where(vals > 0.0, np.diff(F), 0.0)))
     return total

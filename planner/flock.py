@@ -73,7 +73,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from primitives.tolerances import FEASIBILITY_ATOL, TIME_ATOL
+from primitives.pieces import Pieces, concat, segment_min
+from primitives.tolerances import BREAK_RTOL, FEASIBILITY_ATOL, break_tol, instant_tol
 from primitives.trajectory import Trajectory
 
 from .controllers import HybridPlanner, PlanLike, PlanningController, ReactiveController
@@ -94,13 +95,10 @@ from .metrics import CONTACT_ATOL, compute_metrics, energy_per_boid
 from .neighbourhoods import knn, neighbourhood_switches
 from .plan_store import (
     HERMITE_PIECES,
-    Pieces,
     PlanStore,
     Windows,
-    concat_pieces,
     pieces_trajectory,
     positions_along,
-    segment_min,
     speed_bound,
     trajectory_pieces,
 )
@@ -474,7 +472,7 @@ class _Planning:
                 traj = getattr(result, "trajectory", None)
                 if traj is None or status == "infeasible":
                     break
-                if abs(traj.t0 - t) > 1e3 * TIME_ATOL * (1.0 + abs(t)):
+                if abs(traj.t0 - t) > break_tol(t):
                     raise ValueError(f"controller returned a trajectory starting at "
                                      f"{traj.t0!r}, expected t0 = {t!r}")
                 pieces = trajectory_pieces(traj)
@@ -546,7 +544,7 @@ class _Planning:
         """Make ``pieces`` boid i's plan from ``t`` on (the executed part of the old one is
         kept in ``segments``); ``speed`` is its largest speed over ``[t, t + H]``, ``until``
         the end of its checked stretch (``t + H`` when not given)."""
-        if t > self.start[i] + TIME_ATOL * (1.0 + t):
+        if t > self.start[i] + instant_tol(t):
             done = self.store.windows(np.array([i]), self.start[i], t).all_pieces()
             self.segments[i].append(done[0])
         self.store.store(i, pieces)
@@ -709,7 +707,7 @@ def _run_planning_with(config, controller, rec: _Recorder, p, v, tick, workers):
     asynchronous = config.order == "asynchronous"
     phase = eng.rng.uniform(0.0, P, n) if asynchronous else np.zeros(n)
     steps = times.shape[0] - 1
-    eps = 1e3 * TIME_ATOL
+    eps = BREAK_RTOL
     acc = np.zeros(n)
     for s in range(steps + 1):
         t = float(times[s])
@@ -756,7 +754,7 @@ def _run_planning_with(config, controller, rec: _Recorder, p, v, tick, workers):
                 eng.replan([i], tc, {i: "periodic"}, at_tick=False)
         tick(s + 1)
     last = eng.store.windows(np.arange(n), eng.start, float(times[-1])).all_pieces()
-    motions = [concat_pieces(eng.segments[i] + [last[i]]) for i in range(n)]
+    motions = [concat(eng.segments[i] + [last[i]]) for i in range(n)]
     return motions, eng.slack_total
 
 

@@ -34,12 +34,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from primitives import pieces as pc
 from primitives._validate import finite_array, finite_scalar, positive_scalar
 from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
 
 from . import candidates as cd
-from . import pieces as pc
 from . import separation, slack
 from .drop_search import drop_search, seed_normals
 from .feasibility import Check, Problem, check, summary_of

@@ -18,15 +18,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from math import comb
 
 import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
+from primitives import pieces as pc
 from primitives import polynomial as poly
 from primitives._validate import finite_array, nonnegative_scalar, positive_scalar
-from primitives.tolerances import FEASIBILITY_ATOL, TIME_ATOL
+from primitives.tolerances import FEASIBILITY_ATOL, instant_tol
 
 from .neighbourhoods import largest_component_size, neighbourhood_centres
 
@@ -34,7 +34,6 @@ __all__ = [
     "SPEED_ATOL",
     "CONTACT_ATOL",
     "DEFAULT_WINDOWS",
-    "Motion",
     "polarization",
     "velocity_correlation",
     "velocity_dispersion",
@@ -63,8 +62,6 @@ CONTACT_ATOL: float = 1e-7
 
 #: Number of pruning windows :func:`exact_contacts` uses when it is given no time grid.
 DEFAULT_WINDOWS: int = 256
-
-Motion = tuple[np.ndarray, np.ndarray]
 
 
 # ---------------------------------------------------------------------------------------
@@ -201,7 +198,7 @@ def nearest_distance(positions):
 # ---------------------------------------------------------------------------------------
 # exact distances along polynomial motion
 # ---------------------------------------------------------------------------------------
-def _motions(motions: Sequence[Motion]) -> list[Motion]:
+def _motions(motions: Sequence[pc.Pieces]) -> list[pc.Pieces]:
     if isinstance(motions, np.ndarray | str) or not isinstance(motions, Sequence):
         raise TypeError(f"motions must be a sequence of (breaks, coeffs) pairs, got "
                         f"{type(motions).__name__}")
@@ -230,43 +227,7 @@ def _motions(motions: Sequence[Motion]) -> list[Motion]:
     return out
 
 
-def _piece_index(breaks: np.ndarray, t: np.ndarray) -> np.ndarray:
-    return np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, breaks.shape[0] - 2)
-
-
-def _shifted(motion: Motion, t: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
-    """Taylor coefficients of one motion at times ``t`` (n,): shape (n, m+1, d).
-
-    Row ``q`` is the piece that holds ``at[q]`` (default ``t[q]``, right-continuous)
-    re-expanded at ``t[q]``, so row ``q, 0`` is the position and row ``q, 1`` the velocity.
-    """
-    breaks, coeffs = motion
-    idx = _piece_index(breaks, t if at is None else at)
-    tau = (t - breaks[idx])[:, None]
-    c = coeffs[idx]  # (n, m+1, d)
-    m1 = c.shape[1]
-    out = np.zeros_like(c)
-    for k in range(m1):
-        acc = np.zeros_like(c[:, 0])
-        for q in range(m1 - 1, k - 1, -1):  # Horner in tau for sum_q C(q, k) c_q tau^(q-k)
-            acc = acc * tau + comb(q, k) * c[:, q]
-        out[:, k] = acc
-    return out
-
-
-def _evaluate(motion: Motion, t: np.ndarray) -> np.ndarray:
-    """Positions of one motion at times ``t`` (n,): shape (n, d)."""
-    breaks, coeffs = motion
-    idx = _piece_index(breaks, t)
-    tau = (t - breaks[idx])[:, None]
-    c = coeffs[idx]
-    out = c[:, -1].copy()
-    for k in range(c.shape[1] - 2, -1, -1):
-        out = out * tau + c[:, k]
-    return out
-
-
-def displacement_bound(motion: Motion, grid: np.ndarray, vref: np.ndarray) -> np.ndarray:
+def displacement_bound(motion: pc.Pieces, grid: np.ndarray, vref: np.ndarray) -> np.ndarray:
     """Bound on ``|p(t) - p(a_w) - vref_w (t - a_w)|`` over every window: shape (K,).
 
     Parameters
@@ -287,7 +248,7 @@ def displacement_bound(motion: Motion, grid: np.ndarray, vref: np.ndarray) -> np
     inner = breaks[(breaks > grid[0]) & (breaks < grid[-1])]
     cuts = np.union1d(grid, inner)
     s, length = cuts[:-1], np.diff(cuts)
-    taylor = _shifted(motion, s, s + 0.5 * length)
+    taylor = pc.taylor_at(pc.Pieces(*motion), s, s + 0.5 * length)
     win = np.clip(np.searchsorted(grid, s, side="right") - 1, 0, grid.shape[0] - 2)
     bound = np.linalg.norm(taylor[:, 1] - vref[win], axis=1) * length
     for k in range(2, taylor.shape[1]):
@@ -352,28 +313,18 @@ class ContactReport:
         return len({(c.i, c.j) for c in self.contacts})
 
 
-def _pair_window(mi: Motion, mj: Motion, a: float, b: float, level: float | None):
+def _pair_window(mi: pc.Pieces, mj: pc.Pieces, a: float, b: float, level: float | None):
     """Exact minimum of |p_i - p_j| on [a, b] and the sub-intervals below ``level``.
 
     Returns ``(distance, time, below)`` with ``below`` a list of
     ``[start, end, smallest squared distance, its time]`` entries.
     """
-    bi, ci = mi
-    bj, cj = mj
-    inner = np.concatenate((bi[(bi > a) & (bi < b)], bj[(bj > a) & (bj < b)]))
-    cuts = np.unique(np.concatenate(([a, b], inner)))
+    cuts, ci, cj = pc.merged(pc.Pieces(*mi), pc.Pieces(*mj), a, b)
+    dist = pc.sqnorm(ci - cj)
     best, best_t = np.inf, a
     below: list[list[float]] = []
-    for s, e in zip(cuts[:-1], cuts[1:], strict=True):
+    for s, e, q in zip(cuts[:-1].tolist(), cuts[1:].tolist(), dist, strict=True):
         length = e - s
-        if length <= 0.0:
-            continue
-        mid = 0.5 * (s + e)
-        ki = int(_piece_index(bi, np.array([mid]))[0])
-        kj = int(_piece_index(bj, np.array([mid]))[0])
-        qi = poly.taylor_shift(ci[ki], s - bi[ki])
-        qj = poly.taylor_shift(cj[kj], s - bj[kj])
-        q = poly.distance_squared(qi, qj)
         (vmin, tmin), _ = poly.extrema(q, 0.0, length)
         if vmin < best:
             best, best_t = vmin, s + tmin
@@ -389,7 +340,7 @@ def _pair_window(mi: Motion, mj: Motion, a: float, b: float, level: float | None
                 depth, when = vmin, tmin
             else:
                 (depth, when), _ = poly.extrema(q, lo, hi)
-            if below and s + lo - below[-1][1] <= TIME_ATOL * (1.0 + abs(s)):
+            if below and s + lo - below[-1][1] <= instant_tol(s):
                 below[-1][1] = s + hi
                 if depth < below[-1][2]:
                     below[-1][2:] = [depth, s + when]
@@ -398,15 +349,7 @@ def _pair_window(mi: Motion, mj: Motion, a: float, b: float, level: float | None
     return float(np.sqrt(max(best, 0.0))), float(best_t), below
 
 
-def _segment_distance(d0: np.ndarray, d1: np.ndarray, length: float) -> np.ndarray:
-    """min over sigma in [0, L] of |d0 + d1 sigma| for rows of (P, d) arrays."""
-    dd = np.sum(d1 * d1, axis=1)
-    sigma = np.where(dd > 0.0, -np.sum(d0 * d1, axis=1) / np.where(dd > 0.0, dd, 1.0), 0.0)
-    sigma = np.clip(sigma, 0.0, length)
-    return np.linalg.norm(d0 + d1 * sigma[:, None], axis=1)
-
-
-def exact_contacts(motions: Sequence[Motion], R: float, *, windows=None,
+def exact_contacts(motions: Sequence[pc.Pieces], R: float, *, windows=None,
                    atol: float = CONTACT_ATOL) -> ContactReport:
     """Exact smallest pairwise distance and every collision along polynomial motions.
 
@@ -456,7 +399,7 @@ def exact_contacts(motions: Sequence[Motion], R: float, *, windows=None,
         grid = finite_array("windows", windows, ndim=1)
         grid = grid[(grid > t0) & (grid < t1)]
         grid = np.unique(np.concatenate(([t0], grid, [t1])))
-    taylor = [_shifted(m, grid) for m in mots]
+    taylor = [pc.taylor_at(pc.Pieces(*m), grid) for m in mots]
     samples = np.stack([tc[:, 0] for tc in taylor], axis=1)  # (K+1, N, d)
     vref = np.mean([tc[:-1, 1] for tc in taylor], axis=0)  # (K, d) mean velocity
     reach = np.stack([displacement_bound(m, grid, vref) for m in mots], axis=1)  # (K, N)
@@ -495,7 +438,7 @@ def exact_contacts(motions: Sequence[Motion], R: float, *, windows=None,
             L = b - a
             both = single[w, pairs[:, 0]] & single[w, pairs[:, 1]]
             rel = coef[w, pairs[:, 0]] - coef[w, pairs[:, 1]]  # (P, m+1, d)
-            bound = _segment_distance(rel[:, 0], rel[:, 1], L)
+            bound = pc.segment_min(rel[:, 0], rel[:, 1], L)
             for k in range(2, m1):
                 bound = bound - np.linalg.norm(rel[:, k], axis=1) * L**k
             pairs = pairs[~both | (bound <= rho + pad)]
@@ -511,7 +454,7 @@ def exact_contacts(motions: Sequence[Motion], R: float, *, windows=None,
             if below:
                 chunks = raw.setdefault((i, j), [])
                 for entry in below:
-                    if chunks and entry[0] - chunks[-1][1] <= TIME_ATOL * (1.0 + abs(entry[0])):
+                    if chunks and entry[0] - chunks[-1][1] <= instant_tol(entry[0]):
                         chunks[-1][1] = max(chunks[-1][1], entry[1])
                         if entry[2] < chunks[-1][2]:
                             chunks[-1][2:] = entry[2:]
@@ -594,24 +537,15 @@ def connectivity(neighbours) -> np.ndarray:
 
 def _energy_rate(coeffs: np.ndarray) -> np.ndarray:
     """|u|^2 of every piece as scalar polynomials (ascending), shape (M, 2m - 3)."""
-    m1 = coeffs.shape[1]
-    if m1 < 3:
-        return np.zeros((coeffs.shape[0], 1))
-    k = np.arange(2, m1)
-    u = coeffs[:, 2:] * (k * (k - 1))[None, :, None]  # (M, m-1, d)
-    out = np.zeros((coeffs.shape[0], 2 * u.shape[1] - 1))
-    for a in range(u.shape[1]):
-        for b in range(u.shape[1]):
-            out[:, a + b] += np.sum(u[:, a] * u[:, b], axis=1)
-    return out
+    return pc.sqnorm(pc.derivative(coeffs, 2))
 
 
 def _integral(rate: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    k = np.arange(rate.shape[1])
-    return np.sum(rate * tau[:, None] ** (k + 1) / (k + 1), axis=1)
+    """``integral_0^tau rate`` row by row, shape (M,)."""
+    return poly.rowval(pc.antiderivative(rate), tau)
 
 
-def energy_per_boid(motions: Sequence[Motion]) -> np.ndarray:
+def energy_per_boid(motions: Sequence[pc.Pieces]) -> np.ndarray:
     """Exact energy ``1/2 * integral |u|^2 dt`` of every motion (the planner's convention).
 
     Parameters
@@ -627,7 +561,7 @@ def energy_per_boid(motions: Sequence[Motion]) -> np.ndarray:
                      for b, c in mots])
 
 
-def cumulative_energy(motions: Sequence[Motion], times) -> np.ndarray:
+def cumulative_energy(motions: Sequence[pc.Pieces], times) -> np.ndarray:
     """Exact energy ``1/2 * integral_{t0}^{t} |u|^2`` spent by every boid up to ``times``.
 
     Parameters
@@ -647,7 +581,7 @@ def cumulative_energy(motions: Sequence[Motion], times) -> np.ndarray:
         rate = _energy_rate(c)
         full = np.concatenate(([0.0], np.cumsum(_integral(rate, np.diff(b)))))
         tt = np.clip(t, b[0], b[-1])
-        idx = _piece_index(b, tt)
+        idx = pc.locate(b, tt)
         part = _integral(rate[idx], tt - b[idx])
         out[:, i] = 0.5 * (full[idx] + part)
     return out
@@ -682,7 +616,7 @@ def _floats(x) -> list[float]:
 
 
 def compute_metrics(times, positions, velocities, neighbours, *, R: float, D: float,
-                    motions: Sequence[Motion] | None = None, energy=None,
+                    motions: Sequence[pc.Pieces] | None = None, energy=None,
                     slack_cost=None) -> dict:
     """All flock metrics of one recording as a JSON-serialisable dict.
 

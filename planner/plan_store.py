@@ -16,26 +16,23 @@ from collections.abc import Sequence
 import numpy as np
 
 from primitives import kernels
+from primitives import pieces as pc
+from primitives import polynomial as poly
 from primitives.arcs import PolynomialArc
-from primitives.tolerances import TIME_ATOL
+from primitives.tolerances import TIME_ATOL, instant_tol
 from primitives.trajectory import Trajectory
 
 __all__ = [
     "HERMITE_PIECES",
-    "Pieces",
     "PlanStore",
     "Windows",
     "trajectory_pieces",
-    "concat_pieces",
     "pieces_trajectory",
-    "segment_min",
 ]
 
 #: An arc that is not polynomial (e.g. an exponential slack arc) is recorded as this many
 #: quintic Hermite pieces (position, velocity and control matched at their ends).
 HERMITE_PIECES: int = 8
-
-Pieces = tuple[np.ndarray, np.ndarray]
 
 
 def _hermite_pieces(arc, pieces: int) -> tuple[np.ndarray, np.ndarray]:
@@ -48,7 +45,7 @@ def _hermite_pieces(arc, pieces: int) -> tuple[np.ndarray, np.ndarray]:
     return breaks, coeffs
 
 
-def trajectory_pieces(traj: Trajectory) -> Pieces:
+def trajectory_pieces(traj: Trajectory) -> pc.Pieces:
     """Polynomial pieces of a trajectory (exact for polynomial arcs)."""
     arcs = traj.arcs
     single = PolynomialArc.polynomial_pieces
@@ -58,9 +55,9 @@ def trajectory_pieces(traj: Trajectory) -> Pieces:
         coeffs = np.zeros((len(arcs), w, traj.dim))
         for q, a in enumerate(arcs):
             coeffs[q, : a.coeffs.shape[0]] = a.coeffs
-        return np.array(traj.breaks, dtype=float), coeffs
+        return pc.Pieces(np.array(traj.breaks, dtype=float), coeffs)
     if traj.is_polynomial:
-        return traj.polynomial_pieces()
+        return pc.Pieces(*traj.polynomial_pieces())
     parts = []
     for arc in traj.arcs:
         try:
@@ -68,54 +65,10 @@ def trajectory_pieces(traj: Trajectory) -> Pieces:
         except NotImplementedError:
             b, c = _hermite_pieces(arc, HERMITE_PIECES)
         parts.append((b, c))
-    return concat_pieces(parts)
+    return pc.concat(parts)
 
 
-def concat_pieces(parts: Sequence[Pieces]) -> Pieces:
-    m1 = max(c.shape[1] for _, c in parts)
-    d = parts[0][1].shape[2]
-    breaks = [parts[0][0][:1]]
-    coeffs = []
-    for b, c in parts:
-        breaks.append(b[1:])
-        pad = np.zeros((c.shape[0], m1, d))
-        pad[:, : c.shape[1]] = c
-        coeffs.append(pad)
-    return np.concatenate(breaks), np.concatenate(coeffs)
-
-
-def _shift_rows(c: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Taylor shift of many pieces at once: ``c (..., W, d)`` re-expanded at ``h (...)``.
-
-    Repeated synthetic division (``W (W - 1) / 2`` vectorised multiply-adds).
-    """
-    out = np.moveaxis(c, -2, 0).astype(float, copy=True)  # (W, ..., d), contiguous slabs
-    w = out.shape[0]
-    hh = np.asarray(h, dtype=float)[..., None]
-    for i in range(w - 1):
-        for j in range(w - 2, i - 1, -1):
-            out[j] += hh * out[j + 1]
-    return np.moveaxis(out, 0, -2)
-
-
-def _time_tol(lo: float, hi: float) -> float:
-    return TIME_ATOL * (1.0 + abs(lo) + abs(hi))
-
-
-def _horner(c: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Position and velocity of pieces ``c (N, W, d)`` at local times ``tau (N,)``."""
-    t = tau[:, None]
-    w = c.shape[1]
-    p = c[:, -1].copy()
-    for k in range(w - 2, -1, -1):
-        p = p * t + c[:, k]
-    v = np.zeros_like(p) if w < 2 else (w - 1) * c[:, -1]
-    for k in range(w - 2, 0, -1):
-        v = v * t + k * c[:, k]
-    return p, v
-
-
-def speed_bound(pieces: Pieces) -> float:
+def speed_bound(pieces: pc.Pieces) -> float:
     """An upper bound of the speed along ``pieces`` (breaks (M + 1,), coeffs (M, W, d)) and
     the coast after them: on a piece of length ``h``, ``|v| <= sum_k k |c_k| h^(k - 1)``."""
     b = np.asarray(pieces[0], dtype=float)
@@ -129,7 +82,7 @@ def speed_bound(pieces: Pieces) -> float:
     return float(np.max(np.sum(k * mag * h ** (k - 1), axis=1)))
 
 
-def positions_along(pieces: Pieces, times: np.ndarray) -> np.ndarray:
+def positions_along(pieces: pc.Pieces, times: np.ndarray) -> np.ndarray:
     """Positions along ``pieces`` at ``times (K,)``, none before the first break, coasting
     past the last: shape (K, d)."""
     b = np.asarray(pieces[0], dtype=float)
@@ -137,30 +90,11 @@ def positions_along(pieces: Pieces, times: np.ndarray) -> np.ndarray:
     m = c.shape[0]
     k = np.clip(np.searchsorted(b, times, side="right") - 1, 0, m - 1)
     tau = np.minimum(times, b[-1]) - b[k]
-    p, v = _horner(c[k], tau)
+    p, v = pc.end_states(c[k], tau)
     return p + v * np.maximum(times - b[-1], 0.0)[:, None]
 
 
-def _compact(b: np.ndarray, c: np.ndarray, tol: float) -> Pieces:
-    """Drop pieces not longer than ``tol`` (a neighbour absorbs them; the polynomial is
-    evaluated at most ``tol`` past its end) and trailing zero coefficients."""
-    keep = np.diff(b) > tol
-    if not keep.all():
-        if not keep.any():
-            keep[np.argmax(np.diff(b))] = True
-        starts, coeffs = b[:-1][keep], c[keep]
-        if starts[0] > b[0]:
-            coeffs = coeffs.copy()
-            coeffs[0] = _shift_rows(coeffs[:1], np.array([b[0] - starts[0]]))[0]
-            starts = starts.copy()
-            starts[0] = b[0]
-        b, c = np.concatenate((starts, b[-1:])), coeffs
-    used = np.nonzero(np.any(c != 0.0, axis=(0, 2)))[0]
-    w = max(2, int(used[-1]) + 1 if used.size else 2)
-    return b, c[:, :w]
-
-
-def pieces_trajectory(pieces: Pieces) -> Trajectory:
+def pieces_trajectory(pieces: pc.Pieces) -> Trajectory:
     b, c = pieces
     return Trajectory([PolynomialArc._make(b[q], b[q + 1], c[q]) for q in range(c.shape[0])],
                       _check=False)
@@ -169,45 +103,18 @@ def pieces_trajectory(pieces: Pieces) -> Trajectory:
 def _ranges(c: np.ndarray, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact smallest and largest ``|x(tau)|^2`` on ``[0, L]`` for many pieces at once.
 
-    ``c (R, W, d)`` are vector pieces and ``length (R,)`` their lengths. The extremes are
-    taken over the ends and the real parts of all roots of the derivative (companion
-    eigenvalues, one batched eigenvalue call per degree), clipped to the piece; extra
-    candidates cannot raise a maximum or lower a minimum, so none need filtering.
+    ``c (R, W, d)`` are vector pieces and ``length (R,)`` their lengths: the extremes are
+    taken over the ends and the real roots of the derivative in ``[0, L]``
+    (:func:`primitives.polynomial.real_roots_batch`).
     """
-    r, w, _ = c.shape
-    n = 2 * w - 1
-    outer = np.einsum("rid,rjd->rij", c, c)
-    f = np.zeros((r, n))
-    for i in range(w):
-        f[:, i: i + w] += outer[:, i, :]
-    if n == 1:  # constant pieces
+    f = pc.sqnorm(c)
+    if f.shape[1] == 1:  # constant pieces
         return f[:, 0], f[:, 0]
-    f = f * length[:, None] ** np.arange(n)  # in sigma = tau / L, on [0, 1]
-    df = f[:, 1:] * np.arange(1, n)
-    big = np.abs(df).max(axis=1, initial=0.0)
-    nz = np.abs(df) > 1e-13 * big[:, None]
-    deg = np.where(nz.any(axis=1), n - 2 - np.argmax(nz[:, ::-1], axis=1), 0)
-    cand = np.zeros((r, n))  # columns: 0 (sigma = 0), 1 (sigma = 1), roots
-    cand[:, 1] = 1.0
-    for m in np.unique(deg[deg >= 1]):
-        rows = np.nonzero(deg == m)[0]
-        a = df[rows, : m + 1]
-        comp = np.zeros((rows.size, m, m))
-        comp[:, np.arange(1, m), np.arange(m - 1)] = 1.0
-        comp[:, :, -1] = -a[:, :m] / a[:, m:]
-        cand[rows, 2: 2 + m] = np.clip(np.linalg.eigvals(comp).real, 0.0, 1.0)
-    vals = np.broadcast_to(f[:, -1:], cand.shape).copy()
-    for k in range(n - 2, -1, -1):
-        vals = vals * cand + f[:, k: k + 1]
+    roots = poly.real_roots_batch(pc.derivative(f), 0.0, length)
+    cand = np.concatenate([np.zeros((f.shape[0], 1)), length[:, None],
+                           np.where(np.isnan(roots), 0.0, roots)], axis=1)
+    vals = poly.rowval(f, cand)
     return vals.min(axis=1), vals.max(axis=1)
-
-
-def segment_min(d0: np.ndarray, d1: np.ndarray, length: float) -> np.ndarray:
-    """``min over tau in [0, L] of |d0 + d1 tau|`` for rows of ``(P, d)`` arrays."""
-    dd = np.sum(d1 * d1, axis=1)
-    tau = np.where(dd > 0.0, -np.sum(d0 * d1, axis=1) / np.where(dd > 0.0, dd, 1.0), 0.0)
-    tau = np.clip(tau, 0.0, length)
-    return np.linalg.norm(d0 + d1 * tau[:, None], axis=1)
 
 
 class Windows:
@@ -224,7 +131,7 @@ class Windows:
     def __init__(self, breaks: np.ndarray, coeffs: np.ndarray):
         self.breaks, self.coeffs = breaks, coeffs
 
-    def all_pieces(self) -> list[Pieces]:
+    def all_pieces(self) -> list[pc.Pieces]:
         """Every row as compact pieces: no piece shorter than the time tolerance (its
         neighbour absorbs it), no trailing zero coefficients."""
         b, c = self.breaks, self.coeffs
@@ -245,7 +152,7 @@ class Windows:
             if starts.size and starts[0] == b[g, 0]:  # only pieces of length zero dropped
                 out.append((np.append(starts, b[g, -1]), c[g, kg, :w]))
             else:
-                out.append(_compact(b[g], c[g, :, :w], float(tol[g, 0])))
+                out.append(pc.compact(b[g], c[g, :, :w], float(tol[g, 0])))
         return out
 
     def combine(self, members: np.ndarray, weights: np.ndarray) -> Windows:
@@ -265,7 +172,7 @@ class Windows:
         idx = np.sum(inner[:, :, None, :] <= mid[:, None, :, None], axis=3)  # (G, S, K)
         rows = self.coeffs[members[:, :, None], idx]  # (G, S, K, W, d)
         offset = start[:, None, :] - np.take_along_axis(bm, idx, axis=2)
-        shifted = _shift_rows(rows, offset)
+        shifted = pc.shift(rows, offset)
         return Windows(merged, np.einsum("s,gskwd->gkwd", weights, shifted))
 
     def max_speed(self) -> np.ndarray:
@@ -318,14 +225,14 @@ class PlanStore:
         self.acc = np.zeros((n, 1))
         self.version = np.zeros(n, dtype=np.int64)
 
-    def store(self, i: int, pieces: Pieces) -> None:
+    def store(self, i: int, pieces: pc.Pieces) -> None:
         """Make ``pieces`` (breaks (M + 1,), coeffs (M, m + 1, d)) boid i's plan."""
         b = np.asarray(pieces[0], dtype=float)
         c = np.asarray(pieces[1], dtype=float)
         length = b[1:] - b[:-1]
-        tol = _time_tol(float(b[0]), float(b[-1]))
+        tol = instant_tol(float(b[0]), float(b[-1]))
         if length.min() <= tol:
-            b, c = _compact(b, c, tol)
+            b, c = pc.compact(b, c, tol)
             length = b[1:] - b[:-1]
         m, w = c.shape[0], c.shape[1]
         grow_m = m + 1 - self.coeffs.shape[1]
@@ -341,10 +248,11 @@ class PlanStore:
         cf = self.coeffs[i]
         cf[:] = 0.0
         cf[:m, :w] = c
-        powers = length[-1] ** np.arange(w)
-        cf[m, 0] = powers @ c[-1]  # the coast after the plan starts at its end state
+        # The coast after the plan starts at its end state.
+        pe, ve = pc.end_states(c[-1:], length[-1:])
+        cf[m, 0] = pe[0]
         if w > 1:
-            cf[m, 1] = (np.arange(1, w) * powers[:-1]) @ c[-1, 1:]
+            cf[m, 1] = ve[0]
         acc = self.acc[i]
         acc[:] = 0.0
         if w > 2:
@@ -360,7 +268,7 @@ class PlanStore:
             rows = np.arange(self.breaks.shape[0])
         b = self.breaks[rows]
         k = np.sum(b[:, 1:] <= t, axis=1)
-        p, v = _horner(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
+        p, v = pc.end_states(self.coeffs[rows, k], t - b[np.arange(rows.shape[0]), k])
         return p, v, self.acc[rows, k]
 
     def positions(self, times: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -372,7 +280,7 @@ class PlanStore:
         k = np.sum(b[:, None, 1:] <= times[None, :, None], axis=2)  # (R, K)
         c = self.coeffs[rows[:, None], k]  # (R, K, W, d)
         tau = times[None, :] - np.take_along_axis(b, k, axis=1)  # (R, K)
-        p, _ = _horner(c.reshape((-1,) + c.shape[2:]), tau.ravel())
+        p, _ = pc.end_states(c.reshape((-1,) + c.shape[2:]), tau.ravel())
         return p.reshape(c.shape[:2] + (c.shape[3],))
 
     def max_speed(self, lo: float, hi: float) -> np.ndarray:
@@ -395,5 +303,5 @@ class PlanStore:
         qi = np.minimum(qi, last[:, None])
         bs = np.take_along_axis(b, qi, axis=1)
         cs = np.where(valid, np.maximum(bs, lo), hi)
-        coeffs = _shift_rows(self.coeffs[rows[:, None], qi], np.where(valid, cs - bs, 0.0))
+        coeffs = pc.shift(self.coeffs[rows[:, None], qi], np.where(valid, cs - bs, 0.0))
         return Windows(np.concatenate((cs, hi), axis=1), coeffs)

@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 
 from primitives import Cubic
+from primitives import pieces as pc
 
-from . import pieces as pc
 from .feasibility import Problem, check
 from .plan_tolerances import LIMIT_RTOL, SEPARATION_MARGIN, SHORT_HORIZON_HALVINGS
 

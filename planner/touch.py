@@ -40,10 +40,10 @@ from functools import cache, lru_cache
 
 import numpy as np
 
+from primitives import pieces as pc
 from primitives import symbolic
 from primitives.arcs import Coast, Cubic
 
-from . import pieces as pc
 from .plan_tolerances import (
     DUAL_GRAD_RTOL,
     DUAL_MAX_EVALS,

@@ -37,10 +37,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from primitives import pieces as pc
 from primitives.arcs import Cubic
 from primitives.tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL
 
-from . import pieces as pc
 from . import touch
 from .feasibility import Check, Problem, check
 from .plan_tolerances import (

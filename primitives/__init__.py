@@ -3,11 +3,13 @@
 The arcs of the paper's Problem 1 as exact, immutable, vectorised objects whose formulas
 come from the SymPy derivations in :mod:`primitives.symbolic`; continuous piecewise
 trajectories; the neighbourhood centre; the junction solves that stitch arcs together; and
-exact polynomial tools (roots, extrema, first crossings) used for continuous-time
-constraint checks.
+the one piecewise-polynomial core every package uses (:mod:`primitives.pieces` for motion as
+breakpoints and coefficients, :mod:`primitives.polynomial` for real roots, extrema and first
+crossings, :mod:`primitives.bounds` for Bernstein bounds and batched exact extrema) on which
+the continuous-time constraint checks of :mod:`primitives.exact` are built.
 """
 
-from . import exact, junctions, kernels, polynomial, symbolic, tolerances
+from . import bounds, exact, junctions, kernels, pieces, polynomial, symbolic, tolerances
 from .arcs import Arc, Coast, Cubic, PolynomialArc
 from .batch import cubic_coefficients
 from .exact import (
@@ -35,6 +37,7 @@ from .trajectory import Trajectory, mean_trajectory
 __all__ = [
     "Arc",
     "At",
+    "bounds",
     "Coast",
     "Cubic",
     "PolynomialArc",
@@ -57,6 +60,7 @@ __all__ = [
     "largest_violation",
     "mean_trajectory",
     "merged_pieces",
+    "pieces",
     "polynomial",
     "slack_beta",
     "speed_extrema",

@@ -19,7 +19,7 @@ import numpy as np
 from . import kernels
 from . import polynomial as poly
 from ._validate import finite_array, interval
-from .tolerances import TIME_ATOL
+from .tolerances import break_tol
 
 __all__ = ["Arc", "PolynomialArc", "Coast", "Cubic", "readonly"]
 
@@ -38,7 +38,7 @@ def _times(t, t0: float, t1: float) -> np.ndarray:
         raise ValueError(f"t must be a scalar or a 1-D array, got shape {tt.shape}")
     if tt.size and not np.all(np.isfinite(tt)):
         raise ValueError(f"t must be finite, got {t!r}")
-    tol = TIME_ATOL * (1.0 + abs(t0) + abs(t1)) * 1e3
+    tol = break_tol(t0, t1)
     if tt.size and (np.min(tt) < t0 - tol or np.max(tt) > t1 + tol):
         raise ValueError(
             f"t must lie in [t0, t1] = [{t0!r}, {t1!r}], got values in "
@@ -82,7 +82,7 @@ class Arc:
     def restrict(self, ta: float, tb: float) -> Arc:
         """The same motion on the sub-interval ``[ta, tb]`` of ``[t0, t1]``."""
         ta, tb = interval(ta, tb, names=("ta", "tb"))
-        tol = TIME_ATOL * (1.0 + abs(self.t0) + abs(self.t1)) * 1e3
+        tol = break_tol(self.t0, self.t1)
         if ta < self.t0 - tol or tb > self.t1 + tol:
             raise ValueError(f"[ta, tb] = [{ta!r}, {tb!r}] is not inside "
                              f"[t0, t1] = [{self.t0!r}, {self.t1!r}]")

@@ -13,15 +13,15 @@ polynomial (``polynomial_pieces()``); every tool takes an optional window ``[ta,
 
 from __future__ import annotations
 
-from math import comb
 from typing import NamedTuple
 
 import numpy as np
 
+from . import pieces as pc
 from . import polynomial as poly
 from ._validate import finite_scalar, interval, positive_scalar
 from .arcs import Arc
-from .tolerances import TIME_ATOL
+from .tolerances import break_tol
 from .trajectory import Trajectory
 
 __all__ = [
@@ -57,27 +57,11 @@ def _window(ta, tb, lo: float, hi: float) -> tuple[float, float]:
     ta = lo if ta is None else finite_scalar("ta", ta)
     tb = hi if tb is None else finite_scalar("tb", tb)
     ta, tb = interval(ta, tb, names=("ta", "tb")) if tb != ta else (ta, tb)
-    tol = TIME_ATOL * (1.0 + abs(lo) + abs(hi)) * 1e3
+    tol = break_tol(lo, hi)
     if ta < lo - tol or tb > hi + tol:
         raise ValueError(f"[ta, tb] = [{ta!r}, {tb!r}] is not inside the common interval "
                          f"[{lo!r}, {hi!r}]")
     return max(ta, lo), min(tb, hi)
-
-
-def _shift_batch(c: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Batched Taylor shift: ``c (M, m+1, d)`` re-expanded at offsets ``h (M,)``."""
-    n = c.shape[1]
-    B = np.zeros((h.shape[0], n, n))
-    for k in range(n):
-        for j in range(k + 1):
-            B[:, j, k] = comb(k, j) * h ** (k - j)
-    return np.einsum("mjk,mkd->mjd", B, c)
-
-
-def _locate(breaks: np.ndarray, coeffs: np.ndarray, starts: np.ndarray,
-            mids: np.ndarray) -> np.ndarray:
-    idx = np.clip(np.searchsorted(breaks, mids, side="right") - 1, 0, coeffs.shape[0] - 1)
-    return _shift_batch(coeffs[idx], starts - breaks[idx])
 
 
 def pieces_on(x, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
@@ -85,21 +69,10 @@ def pieces_on(x, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
 
     Coefficients are ascending in the local time of each piece (time since its break).
     """
-    br, co = _pieces("x", x)
-    ta, tb = _window(ta, tb, float(br[0]), float(br[-1]))
-    b = _merge([br], ta, tb)
-    return b, _locate(br, co, b[:-1], 0.5 * (b[:-1] + b[1:]))
-
-
-def _merge(all_breaks, ta: float, tb: float) -> np.ndarray:
-    inner = [b[(b > ta) & (b < tb)] for b in all_breaks]
-    b = np.unique(np.concatenate([[ta, tb]] + inner))
-    tol = TIME_ATOL * (1.0 + abs(ta) + abs(tb))
-    b = b[np.concatenate(([True], np.diff(b) > tol))]
-    if b.shape[0] == 1:
-        b = np.array([ta, tb])
-    b[-1] = tb
-    return b
+    p = pc.Pieces(*_pieces("x", x))
+    ta, tb = _window(ta, tb, p.t0, p.t1)
+    b = pc.union_breaks(p.breaks, lo=ta, hi=tb)
+    return b, pc.on_grid(p, b)
 
 
 def merged_pieces(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -121,27 +94,13 @@ def merged_pieces(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray, np.nd
         raise ValueError(f"x and y share no time interval: [{bx[0]!r}, {bx[-1]!r}] and "
                          f"[{by[0]!r}, {by[-1]!r}]")
     ta, tb = _window(ta, tb, float(lo), float(hi))
-    b = _merge([bx, by], ta, tb)
-    m = max(cx.shape[1], cy.shape[1])
-    pad = [np.pad(c, ((0, 0), (0, m - c.shape[1]), (0, 0))) for c in (cx, cy)]
-    starts, mids = b[:-1], 0.5 * (b[:-1] + b[1:])
-    return b, _locate(bx, pad[0], starts, mids), _locate(by, pad[1], starts, mids)
-
-
-def _sqnorm_batch(c: np.ndarray) -> np.ndarray:
-    """``|c(tau)|^2`` as scalar polynomials, ``c (M, m+1, d) -> (M, 2m+1)``."""
-    M, n, _ = c.shape
-    outer = np.einsum("mid,mjd->mij", c, c)
-    out = np.zeros((M, 2 * n - 1))
-    for i in range(n):
-        out[:, i: i + n] += outer[:, i, :]
-    return out
+    return pc.merged(pc.Pieces(bx, cx), pc.Pieces(by, cy), ta, tb)
 
 
 def distance_polynomials(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
     """``|x - y|^2`` per merged piece: ``breaks (M+1,)`` and scalar coefficients ``(M, 2m+1)``."""
     b, cx, cy = merged_pieces(x, y, ta, tb)
-    return b, _sqnorm_batch(cx - cy)
+    return b, pc.sqnorm(cx - cy)
 
 
 def first_distance_crossing(x, y, level, *, above: bool = False, ta=None, tb=None,
@@ -187,7 +146,7 @@ def largest_violation(x, centre, radius, ta=None, tb=None) -> At:
 
 def _norm_extrema(x, order: int, ta, tb) -> tuple[At, At]:
     b, c = pieces_on(x, ta, tb)
-    lo, hi = _extrema_pieces(b, _sqnorm_batch(np.stack([poly.polyder(ck, order) for ck in c])))
+    lo, hi = _extrema_pieces(b, pc.sqnorm(pc.derivative(c, order)))
     return (At(float(np.sqrt(max(lo.value, 0.0))), lo.time),
             At(float(np.sqrt(max(hi.value, 0.0))), hi.time))
 

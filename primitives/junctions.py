@@ -26,10 +26,11 @@ from functools import cache
 import numpy as np
 
 from . import kernels
+from . import pieces as pc
 from . import polynomial as poly
 from ._validate import finite_array, finite_scalar, interval, positive_scalar
 from .arcs import Arc, Cubic, _cubic_coeffs, readonly
-from .tolerances import JUNCTION_FLAT_RTOL, JUNCTION_MERGE_RTOL, TIME_ATOL
+from .tolerances import JUNCTION_FLAT_RTOL, JUNCTION_MERGE_RTOL, break_tol
 from .trajectory import Trajectory
 
 __all__ = [
@@ -157,8 +158,7 @@ def junction_polynomial(p0: np.ndarray, v0: np.ndarray, ref: np.ndarray) -> np.n
 def _junction_map(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The junction polynomial as linear maps, for references of ``n`` coefficients:
     ``q = Wp p0 + Wv v0 + M ref`` (``Wp, Wv (L,)``, ``M (L, n)``), each column made by
-    :func:`junction_polynomial` itself on a unit input, and ``A (L * L, 2L - 1)`` summing the
-    products ``q_i q_j`` onto ``i + j`` (so ``|q|^2 = (q q^T).ravel() @ A``)."""
+    :func:`junction_polynomial` itself on a unit input."""
     one, zero = np.ones(1), np.zeros(1)
     Wp = junction_polynomial(one, zero, np.zeros((n, 1)))[:, 0]
     Wv = junction_polynomial(zero, one, np.zeros((n, 1)))[:, 0]
@@ -169,11 +169,7 @@ def _junction_map(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.concatenate([x, np.zeros(L - len(x))])
 
     M = np.stack([pad(c) for c in cols], axis=1)
-    A = np.zeros((L * L, 2 * L - 1))
-    for i in range(L):
-        for j in range(L):
-            A[i * L + j, i + j] = 1.0
-    out = (pad(Wp), pad(Wv), M, A)
+    out = (pad(Wp), pad(Wv), M)
     for a in out:
         a.setflags(write=False)
     return out
@@ -181,11 +177,10 @@ def _junction_map(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _junction_squares(p0: np.ndarray, v0: np.ndarray, local: np.ndarray) -> np.ndarray:
     """``|q(T)|^2`` for every reference piece ``local (K, n, d)`` (ascending in ``T``):
-    :func:`junction_polynomial` and :func:`polynomial.dot` of all pieces at once."""
-    Wp, Wv, M, A = _junction_map(local.shape[1])
+    :func:`junction_polynomial` and :func:`primitives.pieces.sqnorm` of all pieces at once."""
+    Wp, Wv, M = _junction_map(local.shape[1])
     q = np.einsum("ln,knd->kld", M, local) + (np.outer(Wp, p0) + np.outer(Wv, v0))[None]
-    Q = np.einsum("kid,kjd->kij", q, q)
-    return Q.reshape(Q.shape[0], -1) @ A
+    return pc.sqnorm(q)
 
 
 def _as_trajectory(name: str, ref) -> Trajectory:
@@ -234,7 +229,7 @@ def tracking_entries(t0, p0, v0, reference, radius, t_max) -> tuple[TrackingEntr
     if not hi > lo:
         return ()
     breaks, coeffs = ref.polynomial_pieces()
-    tol = TIME_ATOL * (1.0 + abs(t0)) * 1e3
+    tol = break_tol(t0)
     entries: list[TrackingEntry] = []
     last = -np.inf
     # the pieces in T = t - t0 and their junction polynomials |q(T)|^2, all at once

@@ -16,7 +16,16 @@ from math import comb
 
 import numpy as np
 
-from .tolerances import ROOT_IMAG_RTOL, ROOT_NEAR_REAL_RTOL, ROOT_RESIDUAL_RTOL
+from . import pieces as _pc
+from .tolerances import (
+    ROOT_IMAG_RTOL,
+    ROOT_MOVE_RTOL,
+    ROOT_NEAR_REAL_RTOL,
+    ROOT_PAD_RTOL,
+    ROOT_POLISH_RTOL,
+    ROOT_RESIDUAL_RTOL,
+    TRIM_RTOL,
+)
 
 _At = tuple[float, float]  # (value, tau)
 
@@ -27,6 +36,8 @@ __all__ = [
     "taylor_shifts",
     "dot",
     "real_roots",
+    "real_roots_batch",
+    "rowval",
     "root_free",
     "bernstein_matrix",
     "extrema",
@@ -47,63 +58,86 @@ def polyval(c: np.ndarray, tau) -> np.ndarray:
     Returns
     -------
     array, shape ``c.shape[1:]`` for scalar ``tau``, ``(n,) + c.shape[1:]`` otherwise.
+
+    Examples
+    --------
+    >>> polyval([1.0, 0.0, 2.0], [0.0, 1.0, 2.0])          # 1 + 2 t^2
+    array([1., 3., 9.])
     """
     c = np.asarray(c, dtype=float)
     tau = np.asarray(tau, dtype=float)
-    t = tau.reshape(tau.shape + (1,) * (c.ndim - 1))
-    out = np.zeros(tau.shape + c.shape[1:]) + c[-1]
-    for k in range(c.shape[0] - 2, -1, -1):
-        out = out * t + c[k]
-    return out
+    return _pc.horner(c[None], tau.reshape(1, -1))[0].reshape(tau.shape + c.shape[1:])
+
+
+def rowval(f: np.ndarray, tau) -> np.ndarray:
+    """Row-wise evaluation of scalar polynomials: ``f (n, q)`` at ``tau (n,)`` or ``(n, r)``
+    (Horner's rule, :func:`primitives.pieces.horner`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rowval(np.array([[0.0, 1.0], [1.0, 1.0]]), np.array([[1.0, 2.0], [1.0, 2.0]]))
+    array([[1., 2.],
+           [2., 3.]])
+    """
+    return _pc.horner(np.asarray(f, dtype=float), tau)
 
 
 def polyder(c: np.ndarray, m: int = 1) -> np.ndarray:
-    """Derivative of order ``m`` (ascending coefficients, power axis first)."""
-    c = np.asarray(c, dtype=float)
-    for _ in range(m):
-        if c.shape[0] <= 1:
-            return np.zeros((1,) + c.shape[1:])
-        k = np.arange(1, c.shape[0], dtype=float).reshape((-1,) + (1,) * (c.ndim - 1))
-        c = c[1:] * k
-    return c
+    """Derivative of order ``m`` (ascending coefficients, power axis first).
+
+    Examples
+    --------
+    >>> polyder([1.0, 2.0, 3.0])
+    array([2., 6.])
+    """
+    return _pc.derivative(np.asarray(c, dtype=float)[None], m)[0]
 
 
 def taylor_shift(c: np.ndarray, h: float) -> np.ndarray:
     """Coefficients of ``sigma -> x(sigma + h)``: the same polynomial re-expanded at ``h``,
-    ``x(sigma + h) = sum_k c_k sum_j C(k, j) h^(k-j) sigma^j``."""
-    c = np.asarray(c, dtype=float)
-    C, E = _shift_parts(c.shape[0])
-    return np.tensordot(C * float(h) ** E, c, axes=(0, 0))
+    ``x(sigma + h) = sum_k c_k sum_j C(k, j) h^(k-j) sigma^j``.
+
+    Examples
+    --------
+    >>> taylor_shift([0.0, 0.0, 1.0], 1.0)                  # t^2 = (1 + sigma)^2
+    array([1., 2., 1.])
+    """
+    return _pc.shift(np.asarray(c, dtype=float)[None], np.array([float(h)]))[0]
 
 
 def taylor_shifts(c: np.ndarray, h: np.ndarray) -> np.ndarray:
     """:func:`taylor_shift` of many pieces at once: ``c (K, n, ...)`` re-expanded at
-    ``h (K,)``, piece by piece."""
-    c = np.asarray(c, dtype=float)
-    h = np.asarray(h, dtype=float)
-    n = c.shape[1]
-    C, E = _shift_parts(n)
-    P = C[None] * h[:, None, None] ** E[None]  # P[k, i, j]: c_i's weight in sigma^j
-    return np.einsum("kij,ki...->kj...", P, c)
+    ``h (K,)``, piece by piece (:func:`primitives.pieces.shift`)."""
+    return _pc.shift(c, h)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Scalar polynomial ``a(tau) . b(tau)`` for vector pieces of shape (m + 1, d)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    out = np.zeros(a.shape[0] + b.shape[0] - 1)
-    for axis in range(a.shape[1]):
-        out = out + np.convolve(a[:, axis], b[:, axis])
-    return out
+    """Scalar polynomial ``a(tau) . b(tau)`` for vector pieces of shape (m + 1, d).
+
+    Examples
+    --------
+    >>> dot([[1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, 1.0]])   # |(1, t)|^2
+    array([1., 0., 1.])
+    """
+    return _pc.dot(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
 
 
 def distance_squared(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Scalar polynomial ``|a(tau) - b(tau)|^2`` for two vector pieces on the same interval."""
+    """Scalar polynomial ``|a(tau) - b(tau)|^2`` for two vector pieces on the same interval.
+
+    Examples
+    --------
+    >>> distance_squared([[0.0, 0.0], [1.0, 0.0]], [[1.0, 0.0]])   # |(t - 1, 0)|^2
+    array([ 1., -2.,  1.])
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
     m = max(a.shape[0], b.shape[0])
     diff = np.zeros((m, a.shape[1]))
     diff[: a.shape[0]] += a
     diff[: b.shape[0]] -= b
-    return dot(diff, diff)
+    return _pc.sqnorm(diff)
 
 
 def _trim(c: np.ndarray) -> np.ndarray:
@@ -111,7 +145,7 @@ def _trim(c: np.ndarray) -> np.ndarray:
     scale = np.max(np.abs(c)) if c.size else 0.0
     if scale == 0.0:
         return c[:1] * 0.0
-    keep = np.nonzero(np.abs(c) > 1e-14 * scale)[0]
+    keep = np.nonzero(np.abs(c) > TRIM_RTOL * scale)[0]
     return c[: keep[-1] + 1]
 
 
@@ -131,20 +165,6 @@ def bernstein_matrix(n: int) -> np.ndarray:
     return B
 
 
-@cache
-def _shift_parts(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Binomials ``C(k, j)`` (zero for ``j > k``) and exponents ``max(k - j, 0)``, ``(n, n)``
-    indexed ``[k, j]``: ``c @ (C * h**E)`` re-expands ``c`` at ``h`` (a Taylor shift)."""
-    k = np.arange(n)[:, None]
-    j = np.arange(n)[None, :]
-    C = np.array([[comb(a, b) if b <= a else 0 for b in range(n)] for a in range(n)],
-                 dtype=float)
-    E = np.maximum(k - j, 0).astype(float)
-    C.setflags(write=False)
-    E.setflags(write=False)
-    return C, E
-
-
 def root_free(c: np.ndarray, lo: float, hi: float) -> bool:
     """Whether the scalar polynomial ``c`` provably has no real root in ``[lo, hi]``.
 
@@ -159,7 +179,7 @@ def root_free(c: np.ndarray, lo: float, hi: float) -> bool:
     n = c.shape[0]
     if n <= 1:
         return bool(n == 0 or c[0] != 0.0)
-    pad = 1e-12 * (1.0 + abs(hi - lo))
+    pad = ROOT_PAD_RTOL * (1.0 + abs(hi - lo))
     a, h = lo - pad, (hi - lo) + 2.0 * pad
     local = taylor_shift(c, a) * h ** np.arange(n)
     b = (local @ bernstein_matrix(n)).tolist()
@@ -175,54 +195,127 @@ def root_free(c: np.ndarray, lo: float, hi: float) -> bool:
 def real_roots(c: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """Sorted real roots of the scalar polynomial ``c`` in the closed interval ``[lo, hi]``.
 
-    Roots come from the companion-matrix eigenvalues, each polished by Newton steps; an
-    identically zero polynomial has no isolated roots and returns an empty array. A multiple
-    real root comes out of the eigenvalue solver as a cluster of nearly real values (a double
-    root as a complex pair ``x +- i*O(sqrt(eps))``); such a value is kept, as its real part,
-    when the polynomial nearly vanishes at the critical point next to it
-    (``|c(x)| <= ROOT_RESIDUAL_RTOL`` times the size of its terms at ``x``), so tangential
-    touches are found too, to about ``eps`` rather than ``sqrt(eps)``.
+    The rule is :func:`real_roots_batch`'s, on one row; an interval on which the Bernstein
+    coefficients keep one sign (:func:`root_free`) is settled without eigenvalues. An
+    identically zero polynomial has no isolated roots and returns an empty array.
+
+    Examples
+    --------
+    >>> real_roots([-1.0, 0.0, 1.0], -2.0, 0.5)               # t^2 - 1
+    array([-1.])
+    >>> real_roots([1.0, -2.0, 1.0], 0.0, 2.0)       # (t - 1)^2: a double root, twice
+    array([1., 1.])
     """
     c = _trim(c)
     if c.shape[0] <= 1 or root_free(c, lo, hi):
         return np.empty(0)
-    z = np.roots(c[::-1])
-    near = np.abs(z.imag) <= ROOT_NEAR_REAL_RTOL * (1.0 + np.abs(z))
-    real = np.abs(z.imag) <= ROOT_IMAG_RTOL * (1.0 + np.abs(z))
-    x = z.real[near]
-    dc = polyder(c)
-    pair = ~real[near]
-    if np.any(pair):
+    r = real_roots_batch(c[None], lo, hi)[0]
+    return r[~np.isnan(r)]
+
+
+def real_roots_batch(f: np.ndarray, lo=0.0, hi=1.0) -> np.ndarray:
+    """Real roots of every row of ``f (n, q)`` in ``[lo_r, hi_r]``, sorted, ``NaN``-padded.
+
+    The one root finder of the library. Leading coefficients below ``TRIM_RTOL`` times a
+    row's largest are dropped (its effective degree); rows are grouped by degree and the
+    roots are the eigenvalues of each group's companion matrices. A value whose imaginary
+    part is below ``ROOT_IMAG_RTOL * (1 + |z|)`` is real. A multiple real root comes out as a
+    cluster of nearly real values (a double root as ``x +- i*O(sqrt(eps))``): a value with
+    an imaginary part below ``ROOT_NEAR_REAL_RTOL * (1 + |z|)`` is moved to the nearby
+    critical point (guarded Newton steps on ``f'``) and kept, as a root, when the polynomial
+    nearly vanishes there (``|f(x)| <= ROOT_RESIDUAL_RTOL`` times the size of its terms), so
+    tangential touches are found to about ``eps`` rather than ``sqrt(eps)``. Two guarded
+    Newton steps polish every root; roots within ``ROOT_PAD_RTOL (1 + |hi - lo|)`` outside the
+    interval are clipped to it.
+
+    Parameters
+    ----------
+    f : array, shape (n, q)
+        Ascending coefficients, one polynomial per row.
+    lo, hi : float or array, shape (n,)
+        The interval of each row.
+
+    Returns
+    -------
+    array, shape (n, max(q - 1, 1))
+        Row ``r`` holds the roots of row ``r`` in increasing order, then ``NaN``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> real_roots_batch(np.array([[-1.0, 0.0, 1.0], [-1.0, 1.0, 0.0]]), -2.0, 2.0)
+    array([[-1.,  1.],
+           [ 1., nan]])
+    """
+    f = np.asarray(f, dtype=float)
+    n, q = f.shape
+    out = np.full((n, max(q - 1, 1)), np.nan)
+    if q <= 1 or n == 0:
+        return out
+    lo = np.broadcast_to(np.asarray(lo, dtype=float), (n,))
+    hi = np.broadcast_to(np.asarray(hi, dtype=float), (n,))
+    scale = np.max(np.abs(f), axis=1)
+    big = np.abs(f) > TRIM_RTOL * scale[:, None]
+    deg = np.where(big.any(axis=1), q - 1 - np.argmax(big[:, ::-1], axis=1), 0)
+    for d in np.unique(deg).tolist():
+        if d < 1:
+            continue
+        rows = np.nonzero(deg == d)[0]
+        # Rejected Newton trials may overflow; the guards below discard them.
+        with np.errstate(over="ignore", invalid="ignore"):
+            out[rows, :d] = _roots_of_degree(f[rows, : d + 1], lo[rows], hi[rows])
+    return out
+
+
+def _roots_of_degree(c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """:func:`real_roots_batch` on rows ``c (g, d + 1)`` of exact degree ``d``: (g, d)."""
+    g, n1 = c.shape
+    d = n1 - 1
+    comp = np.zeros((g, d, d))
+    comp[:, 0, :] = -c[:, d - 1:: -1] / c[:, d: d + 1]
+    if d > 1:
+        comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+    z = np.linalg.eigvals(comp)  # (g, d)
+    az = 1.0 + np.abs(z)
+    # Values far outside the interval are no candidates: the Newton steps below move a value
+    # by at most (ROOT_MOVE_RTOL + 2 ROOT_POLISH_RTOL) (1 + |x|), well inside this margin.
+    margin = (10.0 * ROOT_MOVE_RTOL * (1.0 + np.abs(lo) + np.abs(hi)))[:, None]
+    inside = (z.real >= lo[:, None] - margin) & (z.real <= hi[:, None] + margin)
+    near = inside & (np.abs(z.imag) <= ROOT_NEAR_REAL_RTOL * az)
+    real = near & (np.abs(z.imag) <= ROOT_IMAG_RTOL * az)
+    x = np.where(near, z.real, 0.0)
+    dc = _pc.derivative(c)
+    pair = near & ~real
+    if pair.any():
         # A multiple root's real part is only good to ~sqrt(eps); move it to the nearby
-        # critical point of c (Newton on c', guarded), where c is smallest, then test c there.
-        d2c = polyder(dc)
-        y = x[pair]
+        # critical point of c (Newton on c', guarded), where |c| is smallest, and test c there.
+        d2c = _pc.derivative(dc)
+        y = x
         for _ in range(3):
-            g, dg = polyval(dc, y), polyval(d2c, y)
+            gv, dg = rowval(dc, y), rowval(d2c, y)
             ok = np.abs(dg) > 0.0
-            trial = y - np.where(ok, g / np.where(ok, dg, 1.0), 0.0)
-            better = np.abs(polyval(c, trial)) <= np.abs(polyval(c, y))
-            y = np.where(better & (np.abs(trial - y) <= 1e-3 * (1.0 + np.abs(y))), trial, y)
-        x = x.copy()
-        x[pair] = y
-    size = polyval(np.abs(c), np.abs(x))
-    keep = real[near] | (np.abs(polyval(c, x)) <= ROOT_RESIDUAL_RTOL * size)
-    r = x[keep]
-    if r.size == 0:
-        return r
+            trial = y - np.where(ok, gv / np.where(ok, dg, 1.0), 0.0)
+            better = np.abs(rowval(c, trial)) <= np.abs(rowval(c, y))
+            near_y = np.abs(trial - y) <= ROOT_MOVE_RTOL * (1.0 + np.abs(y))
+            y = np.where(better & near_y, trial, y)
+        x = np.where(pair, y, x)
+        size = rowval(np.abs(c), np.abs(x))
+        keep = near & (real | (np.abs(rowval(c, x)) <= ROOT_RESIDUAL_RTOL * size))
+    else:
+        keep = real
     for _ in range(2):
         # Newton polish, a step kept only where it lowers |c| (near a multiple root the
         # derivative is rounding noise and an unguarded step can throw the root away).
-        f = polyval(c, r)
-        df = polyval(dc, r)
-        ok = np.abs(df) > 0.0
-        trial = r - np.where(ok, f / np.where(ok, df, 1.0), 0.0)
-        small = np.abs(trial - r) <= 1e-4 * (1.0 + np.abs(r))  # a polish, never a jump
-        r = np.where(small & (np.abs(polyval(c, trial)) < np.abs(f)), trial, r)
-    span = hi - lo
-    pad = 1e-12 * (1.0 + abs(span))
-    r = r[(r >= lo - pad) & (r <= hi + pad)]
-    return np.sort(np.clip(r, lo, hi))
+        fv = rowval(c, x)
+        dv = rowval(dc, x)
+        ok = np.abs(dv) > 0.0
+        trial = x - np.where(ok, fv / np.where(ok, dv, 1.0), 0.0)
+        small = np.abs(trial - x) <= ROOT_POLISH_RTOL * (1.0 + np.abs(x))
+        x = np.where(small & (np.abs(rowval(c, trial)) < np.abs(fv)), trial, x)
+    pad = (ROOT_PAD_RTOL * (1.0 + np.abs(hi - lo)))[:, None]
+    keep &= (x >= lo[:, None] - pad) & (x <= hi[:, None] + pad)
+    x = np.where(keep, np.clip(x, lo[:, None], hi[:, None]), np.nan)
+    return np.sort(x, axis=1)
 
 
 def extrema(c: np.ndarray, lo: float, hi: float) -> tuple[_At, _At]:

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import polynomial as poly
+from . import pieces as pc
 from ._validate import finite_scalar, interval
 from .arcs import Arc, Coast, PolynomialArc, readonly
-from .tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL, TIME_ATOL
+from .tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL, break_tol, instant_tol
 
 __all__ = ["Trajectory", "mean_trajectory"]
 
@@ -48,7 +48,7 @@ class Trajectory:
                     raise TypeError(f"arcs[{k}] must be an Arc, got {type(arc).__name__}")
             for k in range(len(arcs) - 1):
                 a, b = arcs[k], arcs[k + 1]
-                tol_t = TIME_ATOL * (1.0 + abs(a.t1)) * 1e3
+                tol_t = break_tol(a.t1)
                 if abs(a.t1 - b.t0) > tol_t:
                     raise ValueError(f"arcs[{k}] ends at t1={a.t1!r} but arcs[{k + 1}] starts "
                                      f"at t0={b.t0!r}")
@@ -148,7 +148,7 @@ class Trajectory:
     def restrict(self, ta: float, tb: float) -> Trajectory:
         """The same motion on ``[ta, tb]``, a sub-interval of ``[t0, t1]``."""
         ta, tb = interval(ta, tb, names=("ta", "tb"))
-        tol = TIME_ATOL * (1.0 + abs(self.t0) + abs(self.t1)) * 1e3
+        tol = break_tol(self.t0, self.t1)
         if ta < self.t0 - tol or tb > self.t1 + tol:
             raise ValueError(f"[ta, tb] = [{ta!r}, {tb!r}] is not inside "
                              f"[t0, t1] = [{self.t0!r}, {self.t1!r}]")
@@ -156,7 +156,7 @@ class Trajectory:
         out = []
         for a in self.arcs:
             lo, hi = max(a.t0, ta), min(a.t1, tb)
-            if hi - lo > TIME_ATOL * (1.0 + abs(lo)):
+            if hi - lo > instant_tol(lo):
                 out.append(a._restrict(lo, hi))
         if not out:  # [ta, tb] is narrower than the time tolerance inside one arc
             k = int(np.clip(np.searchsorted(self.breaks, ta, side="right") - 1, 0,
@@ -167,7 +167,7 @@ class Trajectory:
     def extended(self, t_end: float) -> Trajectory:
         """This trajectory followed by a coast up to ``t_end`` (unchanged if ``t_end <= t1``)."""
         t_end = finite_scalar("t_end", t_end)
-        if t_end <= self.t1 + TIME_ATOL * (1.0 + abs(self.t1)):
+        if t_end <= self.t1 + instant_tol(self.t1):
             return self
         tail = Coast._fast(self.t1, t_end, self.position(self.t1), self.velocity(self.t1))
         return Trajectory(self.arcs + (tail,), _check=False)
@@ -185,7 +185,7 @@ class Trajectory:
 def _check_times(tt: np.ndarray, traj: Trajectory) -> np.ndarray:
     if tt.size and not np.all(np.isfinite(tt)):
         raise ValueError(f"t must be finite, got {tt!r}")
-    tol = TIME_ATOL * (1.0 + abs(traj.t0) + abs(traj.t1)) * 1e3
+    tol = break_tol(traj.t0, traj.t1)
     if tt.size and (np.min(tt) < traj.t0 - tol or np.max(tt) > traj.t1 + tol):
         raise ValueError(f"t must lie in [t0, t1] = [{traj.t0!r}, {traj.t1!r}], got values "
                          f"in [{float(np.min(tt))!r}, {float(np.max(tt))!r}]")
@@ -216,20 +216,10 @@ def mean_trajectory(trajectories: Sequence[Trajectory]) -> Trajectory:
     if not hi > lo:
         raise ValueError(f"trajectories share no time interval: latest start {lo!r}, "
                          f"earliest end {hi!r}")
-    pieces = [tr.polynomial_pieces() for tr in trajs]
-    allb = np.unique(np.concatenate([[lo, hi]] + [b[(b > lo) & (b < hi)] for b, _ in pieces]))
-    tol = TIME_ATOL * (1.0 + abs(lo) + abs(hi))
-    keep = np.concatenate(([True], np.diff(allb) > tol))
-    allb = allb[keep]
-    allb[-1] = hi
-    m = max(c.shape[1] for _, c in pieces)
-    arcs = []
-    for a, b in zip(allb[:-1], allb[1:], strict=True):
-        mid = 0.5 * (a + b)
-        acc = np.zeros((m, d))
-        for br, co in pieces:
-            k = int(np.clip(np.searchsorted(br, mid, side="right") - 1, 0, co.shape[0] - 1))
-            c = poly.taylor_shift(co[k], a - br[k])
-            acc[: c.shape[0]] += c
-        arcs.append(PolynomialArc._make(a, b, acc / len(trajs)))
+    pieces = [pc.Pieces(*tr.polynomial_pieces()) for tr in trajs]
+    grid = pc.union_breaks(*(p.breaks for p in pieces), lo=lo, hi=hi)
+    m = max(p.coeffs.shape[1] for p in pieces)
+    total = sum(pc.on_grid(p, grid, m) for p in pieces) / len(trajs)
+    arcs = [PolynomialArc._make(a, b, c)
+            for a, b, c in zip(grid[:-1].tolist(), grid[1:].tolist(), total, strict=True)]
     return Trajectory(arcs, _check=False)

@@ -12,6 +12,7 @@ from hypothesis.extra.numpy import arrays
 
 from planner import metrics as M
 from planner.neighbourhoods import knn
+from primitives import pieces as pc
 
 
 def line(p0, v0, t0=0.0, t1=10.0, cuts=()):
@@ -97,7 +98,8 @@ def test_contact_between_samples_is_caught():
     a = line([-5.0, 0.0], [1.0, 0.0], cuts=(2.5, 7.0))
     b = line([5.0, 1.0], [-1.0, 0.0], cuts=(4.0,))
     samples = np.array([0.0, 10.0])  # both samples 10 m apart
-    assert M.nearest_distance(np.stack([M._evaluate(m, samples) for m in (a, b)], 1)).min() > 9
+    at_samples = [pc.values(pc.Pieces(*m), samples) for m in (a, b)]
+    assert M.nearest_distance(np.stack(at_samples, 1)).min() > 9
     rep = M.exact_contacts([a, b], R=1.0, windows=samples)
     assert rep.n_collisions == 1 and rep.n_colliding_pairs == 1
     c = rep.contacts[0]
@@ -127,14 +129,14 @@ def test_cubic_closest_approach_matches_dense_sampling():
                   rng.normal(size=2)) for _ in range(6)]
     rep = M.exact_contacts(mots, R=0.1, windows=5)
     tt = np.linspace(0.0, 4.0, 40001)
-    P = np.stack([M._evaluate(m, tt) for m in mots], axis=1)
+    P = np.stack([pc.values(pc.Pieces(*m), tt) for m in mots], axis=1)
     dense = min(np.linalg.norm(P[:, i] - P[:, j], axis=1).min()
                 for i in range(6) for j in range(i + 1, 6))
     assert rep.min_distance <= dense + 1e-12
     assert rep.min_distance == pytest.approx(dense, abs=1e-5)
     i, j = rep.pair
-    at = np.linalg.norm(M._evaluate(mots[i], np.array([rep.time]))
-                        - M._evaluate(mots[j], np.array([rep.time])))
+    at = np.linalg.norm(pc.values(pc.Pieces(*mots[i]), np.array([rep.time]))
+                        - pc.values(pc.Pieces(*mots[j]), np.array([rep.time])))
     assert at == pytest.approx(rep.min_distance, abs=1e-12)
 
 
@@ -280,7 +282,7 @@ def test_compute_metrics_is_json_serialisable():
     v0 = np.tile([1.0, 0.0], (n, 1)) + rng.normal(scale=0.1, size=(n, 2))
     mots = [line(p0[i], v0[i], t1=2.0) for i in range(n)]
     t = np.linspace(0, 2, T)
-    P = np.stack([M._evaluate(m, t) for m in mots], 1)
+    P = np.stack([pc.values(pc.Pieces(*m), t) for m in mots], 1)
     V = np.broadcast_to(v0, (T, n, 2))
     nb = np.stack([knn(P[s], 2) for s in range(T)])
     out = M.compute_metrics(t, P, V, nb, R=0.5, D=2.0, motions=mots, slack_cost=[0.0, 1.5])

@@ -18,13 +18,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import candidates as cd
-from planner import extrema, hybrid
 from planner import feasibility as fe
-from planner import pieces as pc
+from planner import hybrid
 from planner.batched import plan_many
 from planner.hybrid import plan, prepare
 from planner.params import Params
 from primitives import Cubic, Trajectory, kernels, mean_trajectory
+from primitives import bounds as pb
+from primitives import pieces as pc
 from primitives import polynomial as poly
 
 R, D, T = 0.1, 1.0, 1.0
@@ -221,7 +222,7 @@ def test_grouped_max_names_the_owner_of_the_maximum(owners, pieces_, q, seed, fl
     extra = rng.normal(size=(2, q))  # a second group, always exact
     F = np.concatenate([f, extra])
     Hh = np.concatenate([h, [0.5, 0.7]])
-    v, tau, r = extrema.grouped_max_lists(F, Hh, [0, f.shape[0], F.shape[0]],
+    v, tau, r = pb.grouped_max_lists(F, Hh, [0, f.shape[0], F.shape[0]],
                                           [floor, -np.inf], [decide, False], [pieces_, 2])
     exact = [poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0])]
     ref = max(exact)
@@ -237,7 +238,7 @@ def test_grouped_max_names_the_owner_of_the_maximum(owners, pieces_, q, seed, fl
     assert v[1] == pytest.approx(ref2, abs=1e-9 * (1 + abs(ref2)))
     assert r[1] in (f.shape[0], f.shape[0] + 1)
     # The array form says the same.
-    va, ta, ra = extrema.grouped_max(F, Hh, np.array([0, f.shape[0], F.shape[0]]),
+    va, ta, ra = pb.grouped_max(F, Hh, np.array([0, f.shape[0], F.shape[0]]),
                                      np.array([floor, -np.inf]), np.array([decide, False]),
                                      [pieces_, 2])
     np.testing.assert_array_equal(va, v)
@@ -255,7 +256,7 @@ def test_bound_mode_keeps_the_owner_whose_interior_peak_is_larger(pieces_):
     low = np.array([-5.0, 0.0, 0.0])
     f = np.stack([flat] + [low] * (pieces_ - 1) + [low] * (pieces_ - 1) + [peak])
     n = f.shape[0]
-    v, tau, r = extrema.grouped_max_lists(f, np.full(n, h), [0, n], [floor], [True],
+    v, tau, r = pb.grouped_max_lists(f, np.full(n, h), [0, n], [floor], [True],
                                           [pieces_])
     assert r[0] // pieces_ == 1
     assert v[0] == pytest.approx(floor + 2.0) and tau[0] == pytest.approx(0.5 * h)

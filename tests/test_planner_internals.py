@@ -10,12 +10,13 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.optimize import minimize
 
-from planner import extrema, touch
-from planner import pieces as pc
+from planner import touch
 from planner.batched import plan_many
 from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, mean_trajectory
+from primitives import bounds as pb
+from primitives import pieces as pc
 from primitives import polynomial as poly
 
 coef = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
@@ -26,11 +27,11 @@ coef = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
 def test_grouped_max_is_the_exact_maximum(f, hs):
     h = np.array(hs[: f.shape[0]] + [1.0] * max(0, f.shape[0] - 5))[: f.shape[0]]
     bounds = np.array([0, f.shape[0]])
-    v, tau, r = extrema.grouped_max(f, h, bounds, np.array([-np.inf]))
+    v, tau, r = pb.grouped_max(f, h, bounds, np.array([-np.inf]))
     ref = max(poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0]))
     assert abs(v[0] - ref) <= 1e-9 * (1 + abs(ref))
     assert abs(poly.polyval(f[r[0]], tau[0]) - v[0]) <= 1e-9 * (1 + abs(v[0]))
-    m, _, _ = extrema.min_over(f, h)
+    m, _, _ = pb.min_over(f, h)
     assert abs(m - min(poly.extrema(f[i], 0.0, h[i])[0][0] for i in range(f.shape[0]))) \
         <= 1e-9 * (1 + abs(m))
 
@@ -42,7 +43,7 @@ def test_grouped_max_bound_mode_decides_like_the_exact_maximum(f, h0, floor, dec
     the floor), but it is on the same side of the floor as the exact maximum."""
     h = np.full(f.shape[0], h0)
     bounds = np.array([0, f.shape[0]])
-    v, tau, r = extrema.grouped_max(f, h, bounds, np.array([floor]), np.array([decide]))
+    v, tau, r = pb.grouped_max(f, h, bounds, np.array([floor]), np.array([decide]))
     ref = max(poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0]))
     tol = 1e-9 * (1 + abs(ref))
     if ref <= floor - tol:  # below the floor: a bound of the maximum, still below it
@@ -58,9 +59,9 @@ def test_split_matrix_gives_the_halves():
     rng = np.random.default_rng(1)
     f = rng.normal(size=(20, 7))
     h = rng.uniform(0.1, 2.0, size=20)
-    halves = (extrema.bernstein(f, h) @ extrema._split_matrix(7)).reshape(40, 7)
-    left = extrema.bernstein(f, h / 2)
-    right = extrema.bernstein(np.stack([poly.taylor_shift(f[i], h[i] / 2) for i in range(20)]),
+    halves = (pb.bernstein(f, h) @ pb._split_matrix(7)).reshape(40, 7)
+    left = pb.bernstein(f, h / 2)
+    right = pb.bernstein(np.stack([poly.taylor_shift(f[i], h[i] / 2) for i in range(20)]),
                               h / 2)
     assert np.allclose(halves[0::2], left, atol=1e-12)
     assert np.allclose(halves[1::2], right, atol=1e-12)
@@ -70,7 +71,7 @@ def test_bernstein_bound_encloses():
     rng = np.random.default_rng(0)
     f = rng.normal(size=(50, 6))
     h = rng.uniform(0.1, 2.0, size=50)
-    ub = extrema.upper_bounds(f, h)
+    ub = pb.upper_bounds(f, h)
     for i in range(50):
         assert poly.extrema(f[i], 0.0, h[i])[1][0] <= ub[i] + 1e-12
 

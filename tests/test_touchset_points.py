@@ -8,11 +8,11 @@ from hypothesis import strategies as st
 
 from planner import Params, touchset
 from planner import candidates as cd
-from planner import pieces as pc
 from planner.feasibility import check
 from planner.hybrid import prepare
 from planner.touchset import Point, solve_points
 from primitives import mean_trajectory
+from primitives import pieces as pc
 from primitives.arcs import PolynomialArc
 from primitives.trajectory import Trajectory
 from verification.profiles import PROFILES

@@ -20,7 +20,7 @@ import numpy as np
 from planner.neighbourhoods import knn
 from primitives import exact as pex
 from primitives import polynomial as poly
-from primitives.tolerances import TIME_ATOL
+from primitives.tolerances import break_tol, instant_tol
 from primitives.trajectory import Trajectory, mean_trajectory
 
 from .exact import CentreSegment
@@ -86,7 +86,7 @@ class Switch:
 def _common_breaks(trajs: Sequence[Trajectory], ta: float, tb: float) -> np.ndarray:
     inner = [tr.breaks[(tr.breaks > ta) & (tr.breaks < tb)] for tr in trajs]
     b = np.unique(np.concatenate([[ta, tb]] + inner))
-    tol = TIME_ATOL * (1.0 + abs(ta) + abs(tb))
+    tol = instant_tol(ta, tb)
     b = b[np.concatenate(([True], np.diff(b) > tol))]
     b[-1] = tb
     return b
@@ -139,7 +139,7 @@ def knn_schedule(trajectories: Sequence[Trajectory], boid: int, k: int, ta=None,
                 diff[: fl.shape[0]] -= fl
                 cand.extend((a + poly.real_roots(diff, 0.0, e - a)).tolist())
     cand = np.unique(np.asarray(cand))
-    tol = TIME_ATOL * (1.0 + abs(ta) + abs(tb)) * 1e3
+    tol = break_tol(ta, tb)
     cand = cand[np.concatenate(([True], np.diff(cand) > tol))]
     cand[-1] = tb
     mids = 0.5 * (cand[:-1] + cand[1:])

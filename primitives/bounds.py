@@ -25,11 +25,12 @@ from math import comb
 
 import numpy as np
 
-from primitives.polynomial import bernstein_matrix
-from primitives.tolerances import ROOT_IMAG_RTOL
+from .pieces import derivative
+from .polynomial import bernstein_matrix, real_roots_batch, rowval
+from .tolerances import BERNSTEIN_END_RTOL
 
-__all__ = ["bernstein", "powers", "upper_bounds", "poly_values", "max_over", "min_over",
-           "real_roots_batch", "grouped_max", "grouped_max_lists"]
+__all__ = ["SUBDIVISIONS", "bernstein", "powers", "upper_bounds", "max_over", "min_over",
+           "grouped_max", "grouped_max_lists"]
 
 
 #: Halvings tried on a row whose Bernstein bound is inconclusive before its roots are found.
@@ -110,54 +111,6 @@ def upper_bounds(f: np.ndarray, h: np.ndarray) -> np.ndarray:
     return np.max(bernstein(f, h), axis=1)
 
 
-def poly_values(f: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Row-wise evaluation: ``f (n, q)`` at ``tau (n,)`` or ``tau (n, r)``."""
-    powers = tau[..., None] ** np.arange(f.shape[1])
-    if tau.ndim == 1:
-        return np.einsum("nq,nq->n", powers, f)
-    return np.einsum("nrq,nq->nr", powers, f)
-
-
-def real_roots_batch(f: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Real roots in ``[0, h_r]`` of every row of ``f (n, q)``; ``NaN`` pads, shape (n, q - 1).
-
-    Rows are grouped by effective degree (leading coefficients below ``1e-14`` of the row's
-    scale are dropped), each group's roots are the eigenvalues of its companion matrices,
-    and two Newton steps polish them.
-    """
-    n, q = f.shape
-    out = np.full((n, max(q - 1, 1)), np.nan)
-    if q <= 1:
-        return out
-    scale = np.max(np.abs(f), axis=1)
-    big = np.abs(f) > 1e-14 * scale[:, None]
-    deg = np.where(big.any(axis=1), q - 1 - np.argmax(big[:, ::-1], axis=1), 0)
-    df = f[:, 1:] * np.arange(1, q)
-    for d in np.unique(deg):
-        d = int(d)
-        if d < 1:
-            continue
-        rows = np.nonzero(deg == d)[0]
-        c = f[rows, : d + 1]
-        comp = np.zeros((rows.shape[0], d, d))
-        comp[:, 0, :] = -c[:, d - 1:: -1] / c[:, d: d + 1]
-        if d > 1:
-            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-        z = np.linalg.eigvals(comp)
-        real = np.abs(z.imag) <= ROOT_IMAG_RTOL * (1.0 + np.abs(z))
-        r = np.where(real, z.real, np.nan)
-        fr, dfr = f[rows], df[rows]
-        r0 = np.where(np.isnan(r), 0.0, r)
-        fv = poly_values(fr, r0)
-        dv = poly_values(dfr, r0)
-        r = r - np.where(dv != 0.0, fv / np.where(dv != 0.0, dv, 1.0), 0.0)
-        hh = h[rows, None]
-        pad = 1e-12 * (1.0 + hh)
-        inside = (r >= -pad) & (r <= hh + pad)
-        out[rows, :d] = np.where(inside, np.clip(r, 0.0, hh), np.nan)
-    return out
-
-
 def max_over(f: np.ndarray, h: np.ndarray, *, floor: float = -np.inf
              ) -> tuple[float, float, int]:
     """Exact largest value of the rows of ``f (n, q)``, row ``r`` on ``[0, h_r]``.
@@ -188,14 +141,14 @@ def max_over(f: np.ndarray, h: np.ndarray, *, floor: float = -np.inf
         return best, tau, r
     if top <= floor:  # everything is below the floor: a bound is all that is asked for
         return top, np.nan, int(np.argmax(ub))
-    slack = 1e-13 * (1.0 + np.max(np.abs(b), axis=1))
+    slack = BERNSTEIN_END_RTOL * (1.0 + np.max(np.abs(b), axis=1))
     need = (ub > endmax + slack) & (ub > max(best, floor))
     rows = np.nonzero(need)[0]
     if rows.size:
         fr = f[rows]
-        roots = real_roots_batch(fr[:, 1:] * np.arange(1, f.shape[1]), h[rows])
+        roots = real_roots_batch(derivative(fr), 0.0, h[rows])
         nan = np.isnan(roots)
-        vals = np.where(nan, -np.inf, poly_values(fr, np.where(nan, 0.0, roots)))
+        vals = np.where(nan, -np.inf, rowval(fr, np.where(nan, 0.0, roots)))
         i, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
         if vals[i, j] > best:
             best, tau, r = float(vals[i, j]), float(roots[i, j]), int(rows[i])
@@ -328,7 +281,7 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
     # of their Bernstein coefficients: (position in sub, row, group, level, slack).
     need = []
     for i, ((r, k, lv), row) in enumerate(zip(over, sub.tolist(), strict=True)):
-        sl = 1e-13 * (1.0 + max(map(abs, row)))
+        sl = BERNSTEIN_END_RTOL * (1.0 + max(map(abs, row)))
         if ub[r] > vals[r] + sl:
             need.append((i, r, k, lv, sl))
     if decide is not None:
@@ -363,9 +316,9 @@ def _refine(f, h, b, bounds, floors, decide, strides, ub, vals, best, taus) -> N
     if not open_rows:
         return
     fr = f[open_rows]
-    roots = real_roots_batch(fr[:, 1:] * np.arange(1, f.shape[1]), h[open_rows])
+    roots = real_roots_batch(derivative(fr), 0.0, h[open_rows])
     nan = np.isnan(roots)
-    rv = np.where(nan, -np.inf, poly_values(fr, np.where(nan, 0.0, roots)))
+    rv = np.where(nan, -np.inf, rowval(fr, np.where(nan, 0.0, roots)))
     j = np.argmax(rv, axis=1)
     ar = np.arange(len(open_rows))
     for r, v, t in zip(open_rows, rv[ar, j].tolist(), roots[ar, j].tolist(), strict=True):
