@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_flock_acceptance import FIXED, FIXED_SEEDS
 
 from planner.controllers import HybridPlanner
 from planner.flock import FlockConfig, simulate
 from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, kernels
+from tests.planner.flock.test_acceptance import FIXED, FIXED_SEEDS
 from verification import oracle
 
 finite = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -109,7 +109,7 @@ def test_fixed_topology_consensus_with_the_terminal_velocity():
     """8 boids, k = 4, fixed connected topology (the acceptance scenario): matching the
     predicted centre's velocity at the end of every plan brings the velocity dispersion
     down by at least 100x within 20 s on every seed, without a collision (exact check).
-    Problem 1 alone does not (the strict xfail in tests/test_flock_acceptance.py)."""
+    Problem 1 alone does not (the strict xfail in tests/planner/flock/test_acceptance.py)."""
     for seed in FIXED_SEEDS:
         res = simulate(FlockConfig(**FIXED, terminal="centre-velocity", seed=seed))
         m = res.metrics

@@ -33,7 +33,7 @@ def _trajectory(arcs) -> Trajectory:
 # horizon's end, and ends in a feasible plan of 0.1287 J; the optimum touches neighbours 0
 # and 6 at the horizon's end only and costs 0.0151 J (the direct transcription finds it
 # too, and the exchange reaches it from those two points).
-DETOUR = json.loads((Path(__file__).parent / "data" / "detour_boid.json").read_text())
+DETOUR = json.loads((Path(__file__).resolve().parents[1] / "data" / "detour_boid.json").read_text())
 DETOUR_PARAMS = Params(R=0.25, D=1.5, k=6, alpha=10.0, horizon=2.0)
 
 

@@ -69,7 +69,7 @@ def test_fixed_topology_is_connected_and_collision_free():
     "which the free-terminal-state optimum over a 2 s horizon keeps (curving costs "
     "~|w|^4 H / D^2, braking ~|w|^2 / H); see docs/flock.md. With the terminal velocity "
     "matched to the centre's (FlockConfig(terminal='centre-velocity')) it holds: "
-    "tests/test_terminal_velocity.py"))
+    "tests/planner/test_terminal_velocity.py"))
 def test_fixed_topology_velocity_consensus_100x():
     ratios = {seed: dispersion_ratio(fixed_run(seed)) for seed in FIXED_SEEDS}
     assert all(fixed_run(s).metrics["collisions"] == 0 for s in FIXED_SEEDS)

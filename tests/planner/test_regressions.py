@@ -19,6 +19,8 @@ from verification import exact, oracle
 from verification.claims._captured import PACKED_BOID
 from verification.tolerances import SAFETY_ATOL
 
+DATA = Path(__file__).resolve().parents[1] / "data"
+
 
 def _trajectory(arcs) -> Trajectory:
     return Trajectory([PolynomialArc(t0, t1, np.array(c)) for t0, t1, c in arcs])
@@ -346,7 +348,7 @@ def test_wedged_boid_slack_plan_widens_the_circle_instead_of_coasting():
 # neighbour's disc, so the call was "infeasible": the boid kept a stale plan, and the first
 # collisions of that run followed such plans. A safe plan exists (the safety-only search).
 SQUEEZED_PARAMS = Params(R=0.25, D=0.6, k=6, alpha=10.0, v_max=2.0, u_max=5.0, horizon=2.0)
-SQUEEZED_PLAN = json.loads((Path(__file__).parent / "data" / "squeezed_boid.json").read_text())
+SQUEEZED_PLAN = json.loads((DATA / "squeezed_boid.json").read_text())
 
 
 def test_squeezed_boid_gets_a_safe_plan_when_the_slack_plans_fail():
@@ -378,8 +380,7 @@ def test_squeezed_boid_gets_a_safe_plan_when_the_slack_plans_fail():
 # for a while, which a finite touch set cannot follow, so the plan costs 2.4 % more than the
 # transcription (4.101e-4 J against 4.003e-4 J; the two grids agree to 3e-13). The drop
 # search cannot help with one point. This pins the size of that known gap.
-STATIONARY = json.loads((Path(__file__).parent / "data" / "stationary_neighbour.json")
-                        .read_text())
+STATIONARY = json.loads((DATA / "stationary_neighbour.json").read_text())
 
 
 def test_a_pass_round_a_standing_neighbour_costs_a_little_more_than_the_optimum():

@@ -3,7 +3,7 @@
 Oracles: closed forms (the Olfati-Saber functions, two-boid Reynolds), an independent
 method (scipy's SLSQP / linprog for every small QP, solve_ivp for the step), and invariants on
 random input (Hypothesis). Closed-loop runs through :func:`planner.simulate` are in
-``tests/test_baselines_flock.py``.
+``tests/planner/baselines/test_flock.py``.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from planner import FlockConfig, ReactiveController
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds
 from planner.neighbourhoods import knn
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 
 
 def _load(name: str):
