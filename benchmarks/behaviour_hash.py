@@ -2,9 +2,9 @@
 
 Two workloads, both deterministic:
 
-* the single-boid cases of ``bench_planner.py`` (``--cases`` of them, seed ``--seed``): one
-  :func:`planner.plan` call each, against six neighbours with cubic plans and their mean as
-  the centre;
+* the single-boid cases of :mod:`benchmarks.bench_planner` (``--cases`` of them, seed
+  ``--seed``): one :func:`planner.plan` call each, against six neighbours with cubic plans
+  and their mean as the centre;
 * a default flock (``FlockConfig.default()`` with ``--n`` boids for ``--duration`` simulated
   seconds, seed ``--seed``), every controller call recorded, and its event log.
 
@@ -16,28 +16,24 @@ with a recorded JSON file (exit status 1 on a difference, with the first differi
 
 Usage::
 
-    python benchmarks/behaviour_hash.py [--cases 200] [--n 30] [--duration 2] [--seed 0]
+    python -m benchmarks.behaviour_hash [--cases 200] [--n 30] [--duration 2] [--seed 0]
         [--record FILE | --check FILE]
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import hashlib
 import json
 import pathlib
-import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+from benchmarks._common import parser, record_flock
+from benchmarks.bench_planner import D, R, T, make_case
+from planner import FlockConfig, HybridPlanner, Params, plan
 
-from bench_planner import D, R, T, make_case  # noqa: E402
-
-from planner import FlockConfig, HybridPlanner, Params, plan, simulate  # noqa: E402
+__all__ = ["planner_rows", "flock_rows", "digest", "main"]
 
 
 def _row(result) -> list:
@@ -57,29 +53,15 @@ def planner_rows(cases: int, seed: int) -> list:
     return rows
 
 
-class _Recording:
-    """The flock's default controller, recording every plan it returns."""
-
-    def __init__(self, inner: HybridPlanner):
-        self.inner = inner
-        self.warm_start = inner.warm_start
-        self.rows: list = []
-
-    def plan(self, p0, v0, **kw):
-        out = self.inner.plan(p0, v0, **kw)
-        self.rows.append([round(float(kw["t0"]), 12)] + _row(out))
-        return out
-
-
 def flock_rows(n: int, duration: float, seed: int) -> list:
     """One row per controller call of a default flock, then one per event."""
     config = dataclasses.replace(FlockConfig.default(), n=n, duration=duration, seed=seed)
     ctl = HybridPlanner(config.params(), terminal=config.terminal,
                         warm_start=config.warm_start, local_search=config.local_search)
-    rec = _Recording(ctl)
-    result = simulate(config, controller=rec)
+    rec, result, _ = record_flock(
+        config, lambda p0, v0, kw, out: [round(float(kw["t0"]), 12)] + _row(out), ctl)
     events = [[round(float(e.time), 12), int(e.boid), str(e.kind)] for e in result.events]
-    return rec.rows + [["event"] + e for e in events]
+    return rec.calls + [["event"] + e for e in events]
 
 
 def digest(rows: list) -> str:
@@ -87,11 +69,7 @@ def digest(rows: list) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=200)
-    ap.add_argument("--n", type=int, default=30)
-    ap.add_argument("--duration", type=float, default=2.0)
-    ap.add_argument("--seed", type=int, default=0)
+    ap = parser(__doc__, cases=200, n=30, duration=2.0, seed=0)
     group = ap.add_mutually_exclusive_group()
     group.add_argument("--record", type=pathlib.Path)
     group.add_argument("--check", type=pathlib.Path)

@@ -24,38 +24,31 @@ the machine is doing; only the ratios within the run are meant to be compared.
 
 Usage::
 
-    python benchmarks/bench_baselines_planner.py [--quick]
+    python -m benchmarks.bench_baselines_planner [--quick]
 """
 
 from __future__ import annotations
 
-import argparse
-import pathlib
-import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
-HERE = pathlib.Path(__file__).resolve().parent
-ROOT = HERE.parent
-for _path in (str(ROOT), str(HERE)):
-    if _path not in sys.path:
-        sys.path.insert(0, _path)
+from benchmarks._common import best_time, parser
+from benchmarks.scenarios import scenario_config
+from planner import FlockConfig, simulate
+from planner.baselines import CBFQP
+from planner.batched import plan_many
+from planner.hybrid import plan
+from planner.neighbourhoods import knn
+from primitives.arcs import Coast
+from primitives.trajectory import Trajectory
+from verification import oracle
 
-from planner import FlockConfig, simulate  # noqa: E402
-from planner.baselines import CBFQP  # noqa: E402
-from planner.batched import plan_many  # noqa: E402
-from planner.hybrid import plan  # noqa: E402
-from planner.neighbourhoods import knn  # noqa: E402
-from primitives.arcs import Coast  # noqa: E402
-from primitives.trajectory import Trajectory  # noqa: E402
-from verification import oracle  # noqa: E402
-
-__all__ = ["Problem", "record_problems", "best_time", "time_replans", "time_batched",
-           "run_speed", "render_speed", "main"]
+__all__ = ["Problem", "record_problems", "time_replans", "time_batched", "run_speed",
+           "render_speed", "main"]
 
 
 @dataclass(frozen=True)
@@ -117,16 +110,6 @@ def record_problems(config: FlockConfig, *, coast: bool = False):
     rec = _Recording(config, coast=coast)
     res = simulate(config, controller=rec)
     return rec.problems, res
-
-
-def best_time(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
-    """Smallest wall time of ``repeat`` calls of ``fn`` and the last return value."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def _oracle(pr: Problem, params, intervals: int, soft: bool):
@@ -262,8 +245,6 @@ def run_speed(*, quick: bool = True, log=None) -> dict:
         ``settings``, ``replans`` (see :func:`time_replans`) and ``batched`` (list of
         :func:`time_batched` results), JSON-serialisable.
     """
-    from compare import scenario_config
-
     count, intervals, repeat = (8, 40, 3) if quick else (16, 60, 5)
     capture = 1.0
     batch = 100 if quick else 1000
@@ -312,7 +293,7 @@ def render_speed(speed: dict) -> list[str]:
     gap = [(r["plan_cost"] - r["oracle_cost"]) / max(r["oracle_cost"], 1e-9) for r in ok]
     lines = [
         "## Planner speed", "",
-        "From `benchmarks/bench_baselines_planner.py`, in the same run "
+        "From `python -m benchmarks.bench_baselines_planner`, in the same run "
         f"({'quick' if st['quick'] else 'full'} mode, {st['wall_s']:.0f} s wall). "
         f"{st['problems']} replanning problems were picked evenly from the "
         f"{st['recorded']} replans of the first {st['capture_s']:g} s of the default "
@@ -373,7 +354,7 @@ def render_speed(speed: dict) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point: run and print the planner-speed section."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
     speed = run_speed(quick=args.quick, log=lambda s: print(s, flush=True))

@@ -22,25 +22,27 @@ the least-squares slope of log(time per simulated second) against log N, and the
 ends with the projection of N = 1000 over 30 simulated seconds against the 60 s target.
 Usage::
 
-    python benchmarks/bench_flock.py            # N = 10, 100, 1000
-    python benchmarks/bench_flock.py --quick    # shorter runs, N = 1000 only for align
-    python benchmarks/bench_flock.py --big      # also N = 10000 (align always, planner too)
+    python -m benchmarks.bench_flock            # N = 10, 100, 1000
+    python -m benchmarks.bench_flock --quick    # shorter runs, N = 1000 only for align
+    python -m benchmarks.bench_flock --big      # also N = 10000 (align always, planner too)
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import os
 import resource
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from benchmarks._common import TimedPlanner, machine_line, markdown_table, parser
 from planner.flock import FlockConfig, HybridPlanner, simulate
 from planner.metrics import compute_metrics
 from primitives import Cubic, Trajectory
+
+__all__ = ["TARGET_N", "TARGET_SECONDS", "TARGET_WALL", "WORKERS", "Align", "measure", "slope",
+           "report", "main"]
 
 TARGET_N = 1000
 TARGET_SECONDS = 30.0
@@ -68,24 +70,6 @@ class Align:
         return _Plan(Trajectory([arc]))
 
 
-class Timed:
-    """Wraps a planning controller and adds up the CPU time spent in it."""
-
-    def __init__(self, inner):
-        self.inner = inner
-        self.cpu = 0.0
-        self.calls = 0
-        self.warm_start = bool(getattr(inner, "warm_start", False))
-
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon, **hint):
-        start = time.process_time()
-        out = self.inner.plan(p0, v0, t0=t0, centre=centre, neighbours=neighbours,
-                              horizon=horizon, **hint)
-        self.cpu += time.process_time() - start
-        self.calls += 1
-        return out
-
-
 def _children_cpu() -> float:
     use = resource.getrusage(resource.RUSAGE_CHILDREN)
     return use.ru_utime + use.ru_stime
@@ -99,7 +83,7 @@ def measure(n: int, duration: float, kind: str) -> dict:
         inner = Align()
     else:
         inner = HybridPlanner(cfg.params(), warm_start=kind != "planner-cold")
-    ctl = Timed(inner)
+    ctl = TimedPlanner(inner)
     wall0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu()
     res = simulate(cfg, controller=ctl)
     wall = time.perf_counter() - wall0
@@ -131,17 +115,15 @@ def slope(rows: list[dict], key: str) -> float:
 
 
 def report(rows: list[dict]) -> str:
-    head = ("| controller | N | simulated s | plans | wall/sim-s | cpu/sim-s | planner | loop | "
-            "metrics | loop per plan (ms) | collisions |")
-    lines = [head, "|" + "---|" * 11]
     def g(x: float) -> str:
         return "n/a" if np.isnan(x) else f"{x:.3g}"
 
-    for r in rows:
-        lines.append(f"| {r['kind']} | {r['n']} | {r['duration']:g} | {r['calls']} | "
-                     f"{g(r['wall'])} | {g(r['cpu'])} | {g(r['planner'])} | "
-                     f"{g(r['loop'])} | {g(r['metrics'])} | {g(r['loop_per_call_ms'])} | "
-                     f"{r['collisions']} |")
+    lines = markdown_table(
+        ("controller", "N", "simulated s", "plans", "wall/sim-s", "cpu/sim-s", "planner",
+         "loop", "metrics", "loop per plan (ms)", "collisions"),
+        ([r["kind"], r["n"], f"{r['duration']:g}", r["calls"], g(r["wall"]), g(r["cpu"]),
+          g(r["planner"]), g(r["loop"]), g(r["metrics"]), g(r["loop_per_call_ms"]),
+          r["collisions"]] for r in rows))
     lines.append("")
     def partner(r: dict, kind: str) -> dict | None:
         """The row of ``kind`` measured on the same size and simulated time as ``r``."""
@@ -187,17 +169,16 @@ def report(rows: list[dict]) -> str:
         lines.append(f"projection ({kind}): N = {TARGET_N} over {TARGET_SECONDS:g} simulated "
                      f"s takes about {proj:.3g} s of wall time ({how}); {verdict} the "
                      f"{TARGET_WALL:g} s target")
-    lines.append(f"machine: {os.cpu_count()} cores, load average "
-                 f"{', '.join(f'{x:.2f}' for x in os.getloadavg())} at the end")
+    lines.append(f"machine: {machine_line()} at the end")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="shorter runs; the planner "
-                        "only up to N = 100")
-    parser.add_argument("--big", action="store_true", help="also N = 10000")
-    args = parser.parse_args(argv)
+    ap = parser(__doc__)
+    ap.add_argument("--quick", action="store_true", help="shorter runs; the planner "
+                    "only up to N = 100")
+    ap.add_argument("--big", action="store_true", help="also N = 10000")
+    args = ap.parse_args(argv)
     # simulated seconds per size: long enough for several replanning rounds
     # (the first round of plans has no previous plans to warm-start from, so the warm start
     # shows best over several rounds; "planner-cold" is the same planner without it)

@@ -22,31 +22,27 @@ neighbours are at least ``2R`` away. Reported, all measured in this one run:
 
 Usage::
 
-    python benchmarks/bench_planner.py [--cases 200] [--oracle-cases 20] [--grid 40]
+    python -m benchmarks.bench_planner [--cases 200] [--oracle-cases 20] [--grid 40]
 """
 
 from __future__ import annotations
 
-import argparse
-import os
-import pathlib
-import sys
 import time
 import timeit
 from collections import defaultdict
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from benchmarks._common import machine_line, parser
+from planner import touch
+from planner.batched import plan_many
+from planner.hybrid import plan, prepare
+from planner.params import Params
+from planner.touchset import solve_points
+from primitives import Cubic, Trajectory, mean_trajectory
+from verification import oracle
 
-from planner import touch  # noqa: E402
-from planner.batched import plan_many  # noqa: E402
-from planner.hybrid import plan, prepare  # noqa: E402
-from planner.params import Params  # noqa: E402
-from planner.touchset import solve_points  # noqa: E402
-from primitives import Cubic, Trajectory, mean_trajectory  # noqa: E402
-from verification import oracle  # noqa: E402
+__all__ = ["R", "D", "T", "make_case", "numpy_reference", "batched_against_single", "main"]
 
 R, D, T = 0.1, 1.0, 1.0
 
@@ -97,11 +93,7 @@ def batched_against_single(cases, params):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=200)
-    ap.add_argument("--oracle-cases", type=int, default=20)
-    ap.add_argument("--grid", type=int, default=40)
-    ap.add_argument("--seed", type=int, default=7)
+    ap = parser(__doc__, cases=200, oracle_cases=20, grid=40, seed=7)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     params = Params(R=R, D=D, horizon=T)
@@ -178,9 +170,7 @@ def main(argv=None) -> int:
     warm_t, cold_t, rel = np.array(warm_t), np.array(cold_t), np.array(rel)
 
     print("# Hybrid planner timing\n")
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs; "
-          f"tiny NumPy op {ref * 1e9:.0f} ns\n")
+    print(f"{machine_line()}; tiny NumPy op {ref * 1e9:.0f} ns\n")
     print(f"one boid, task constraint, 6 neighbours, {len(cases)} cases:\n")
     print("| | median | 90% | worst | median CPU |\n|---|---|---|---|---|")
     print(f"| all | {np.median(wall) * 1e6:.0f} us | {np.quantile(wall, 0.9) * 1e6:.0f} us | "

@@ -10,7 +10,7 @@ The energy-optimal cubic from (p0, v0) to (p1, v1) in time T, per boid in 2-D:
   ``p'''' = 0`` (state p, p', p'', p''' per axis: the 4-state costate system), one boid per
   call, on a sample of boids (it is far slower), checked against the closed form.
 
-Run: ``python benchmarks/bench_primitives.py [--quick]``. Prints ns per boid and the ratio of
+Run: ``python -m benchmarks.bench_primitives [--quick]``. Prints ns per boid and the ratio of
 scipy's time to ours, and whether the batch target (at most 100 ns per boid at N = 1e5, both
 validated and not) holds. Times are the best of several repeats; the load average is printed
 before and after, since other jobs on the machine inflate them.
@@ -18,26 +18,18 @@ before and after, since other jobs on the machine inflate them.
 
 from __future__ import annotations
 
-import argparse
-import os
 import time
 
 import numpy as np
 from scipy.integrate import solve_bvp
 
+from benchmarks._common import best_time, load_average, machine_line, parser
 from primitives import cubic_coefficients, kernels
+
+__all__ = ["TARGET_NS", "TARGET_N", "problems", "scalar_solve", "scipy_solve", "main"]
 
 #: Batch target: ns per boid at N = TARGET_N (validated and not).
 TARGET_NS, TARGET_N = 100.0, 10**5
-
-
-def best_time(fn, repeat: int, clock=time.perf_counter) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t = clock()
-        fn()
-        best = min(best, clock() - t)
-    return best
 
 
 def problems(n: int, seed: int = 0):
@@ -70,7 +62,7 @@ def scipy_solve(T, p0, v0, p1, v1):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--quick", action="store_true", help="smaller sizes and repeats")
     args = ap.parse_args(argv)
     sizes = [10**3, 10**4, 10**5] if args.quick else [10**3, 10**4, 10**5, 10**6]
@@ -98,10 +90,9 @@ def main(argv=None):
         for r in rows:
             scalar_solve(*r, f)
 
-    scalar_ns = best_time(run_scalar, 3) / n_scalar * 1e9
+    scalar_ns = best_time(run_scalar, 3)[0] / n_scalar * 1e9
 
-    load = _load()
-    lines = [f"load average {load:.2f} on {os.cpu_count()} cores (times are best of repeats; "
+    lines = [f"{machine_line()} (times are best of repeats; "
              "'cpu' is this process's CPU time)",
              f"solve_bvp (per boid, {n_scipy} boids, max |diff| vs closed form "
              f"{worst:.1e}): {scipy_ns:,.0f} ns/boid", "",
@@ -116,8 +107,8 @@ def main(argv=None):
             def run(v=validate, x=data):
                 cubic_coefficients(*x, validate=v)
 
-            ns = best_time(run, repeat) / n * 1e9
-            cpu = best_time(run, repeat, time.process_time) / n * 1e9
+            ns = best_time(run, repeat)[0] / n * 1e9
+            cpu = best_time(run, repeat, time.process_time)[0] / n * 1e9
             lines.append(f"{label:<24}{n:>9}{ns:>10.1f}{cpu:>9.1f}{scipy_ns / ns:>12.0f}")
             if n == TARGET_N:
                 at_target[validate] = ns
@@ -125,12 +116,9 @@ def main(argv=None):
         ok = max(at_target.values()) <= TARGET_NS
         lines += ["", f"target <= {TARGET_NS:.0f} ns/boid at N = {TARGET_N:.0e}: "
                   f"{'met' if ok else 'NOT met'} (validated {at_target[True]:.1f}, "
-                  f"validate=False {at_target[False]:.1f}); load average now {_load():.2f}"]
+                  f"validate=False {at_target[False]:.1f}); load average now "
+                  f"{load_average()[0]:.2f}"]
     print("\n".join(lines))
-
-
-def _load() -> float:
-    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
 if __name__ == "__main__":

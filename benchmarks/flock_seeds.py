@@ -7,9 +7,9 @@ the largest ``g_i`` at the end and over the run, the share of boid-time with ``g
 the exact smallest distance over ``2R``, the exact collision count, the smallest largest
 k-NN component, the number of slack and infeasible plans and the run time. Usage::
 
-    python benchmarks/flock_seeds.py                 # 20 seeds of the default scenario
-    python benchmarks/flock_seeds.py --seeds 5 --set duration=5 --set n=12
-    python benchmarks/flock_seeds.py --seeds 0 --figures docs/figures   # the docs' figures
+    python -m benchmarks.flock_seeds                 # 20 seeds of the default scenario
+    python -m benchmarks.flock_seeds --seeds 5 --set duration=5 --set n=12
+    python -m benchmarks.flock_seeds --seeds 0 --figures docs/figures   # the docs' figures
 
 ``--figures DIR`` writes the figures of docs/flock.md: the default scenario's paths and
 time series (seed 0) and the velocity dispersion of the fixed-topology flock of the
@@ -18,7 +18,6 @@ acceptance tests over 60 s (seeds 0-4, log scale).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import sys
@@ -27,7 +26,10 @@ import typing
 
 import numpy as np
 
+from benchmarks._common import markdown_table, parser, table_row
 from planner.flock import FlockConfig, simulate
+
+__all__ = ["COLUMNS", "FIXED", "config", "row", "figures", "table", "main"]
 
 COLUMNS = ("seed", "pol(0)", "pol(end)", "radius(end)", "max g(end)", "max g", "g>0 share",
            "min dist/2R", "collisions", "min component", "slack", "infeasible", "cpu s")
@@ -125,8 +127,7 @@ def _fmt(x) -> str:
 
 def table(rows: list[dict]) -> str:
     """Markdown table of the rows plus a line of means (min for distance, sum for counts)."""
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + " | ".join(_fmt(r[c]) for c in COLUMNS) + " |" for r in rows]
+    lines = markdown_table(COLUMNS, ([_fmt(r[c]) for c in COLUMNS] for r in rows))
     summary = []
     for c in COLUMNS:
         vals = [r[c] for r in rows]
@@ -140,19 +141,19 @@ def table(rows: list[dict]) -> str:
             summary.append(f"mean {_fmt(float(np.mean(vals)))}, min {_fmt(min(vals))}")
         else:
             summary.append(f"mean {_fmt(float(np.mean(vals)))}")
-    lines.append("| " + " | ".join(summary) + " |")
+    lines.append(table_row(summary))
     return "\n".join(lines)
 
 
 def main(argv: typing.Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=20, help="number of seeds (from 0)")
-    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                        help="change a field of FlockConfig.default() (repeatable)")
-    parser.add_argument("--json", default=None, help="also write the rows to this file")
-    parser.add_argument("--figures", default=None, metavar="DIR",
-                        help="write the figures of docs/flock.md into DIR")
-    args = parser.parse_args(argv)
+    ap = parser(__doc__)
+    ap.add_argument("--seeds", type=int, default=20, help="number of seeds (from 0)")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="change a field of FlockConfig.default() (repeatable)")
+    ap.add_argument("--json", default=None, help="also write the rows to this file")
+    ap.add_argument("--figures", default=None, metavar="DIR",
+                    help="write the figures of docs/flock.md into DIR")
+    args = ap.parse_args(argv)
     if args.figures:
         for path in figures(args.figures):
             print(f"wrote {path}")
@@ -161,7 +162,7 @@ def main(argv: typing.Sequence[str] | None = None) -> int:
     for item in args.set:
         name, _, text = item.partition("=")
         if name not in fields or name in ("seed", "initial"):
-            parser.error(f"--set: unknown or fixed field {name!r}")
+            ap.error(f"--set: unknown or fixed field {name!r}")
         changes[name] = _value(fields[name], text)
     if args.seeds < 1:
         return 0

@@ -1,7 +1,7 @@
 """The reactive baselines in the one flock loop, and the fast subset of the benchmark suite.
 
 Every run goes through :func:`planner.simulate` with the scenarios of
-``benchmarks/compare.py``. Oracles: the controller's own output at the first step (the loop
+:mod:`benchmarks.scenarios`. Oracles: the controller's own output at the first step (the loop
 must apply it), an independent exact in-step distance (the quartic ``|p_i - p_j|^2`` of each
 zero-order-hold step minimised through its derivative's roots) against the loop's exact
 metrics, alignment and safety thresholds on the default scenario, and a budget that must
@@ -10,31 +10,17 @@ stop a run that cannot fit it. Timings are not tested (they live in ``benchmarks
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
-import sys
 import time
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from benchmarks import compare, render, scenarios
+from benchmarks._common import TimedPlanner
 from planner import FlockConfig, ReactiveController
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds
 from planner.neighbourhoods import knn
-
-ROOT = pathlib.Path(__file__).resolve().parents[3]
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-compare = _load("compare")
 
 
 def in_step_min_distance(coeffs: np.ndarray, dt: float, pairs: np.ndarray) -> float:
@@ -78,23 +64,23 @@ def test_from_config_takes_the_scenario_radius_and_limits():
 @pytest.mark.parametrize("method", ["reynolds", "olfati_saber", "cbf_qp"])
 def test_the_loop_applies_the_baseline_from_the_scenario_state(method):
     summary, res = compare.run_one("default", method, 0, duration=0.5, return_result=True)
-    cfg = compare.scenario_config("default", 0, duration=0.5)
+    cfg = scenarios.scenario_config("default", 0, duration=0.5)
     p0, v0 = cfg.initial
     np.testing.assert_array_equal(res.positions[0], p0)
-    assert np.array_equal(res.neighbours[0], knn(p0, compare.K))
-    u0 = compare.make_controller(method, cfg).control(p0, v0, knn(p0, compare.K))
+    assert np.array_equal(res.neighbours[0], knn(p0, scenarios.K))
+    u0 = scenarios.make_controller(method, cfg).control(p0, v0, knn(p0, scenarios.K))
     for i in range(cfg.n):
         _, c = res.motion(i)
         np.testing.assert_allclose(2.0 * c[0, 2], u0[i], rtol=1e-12, atol=1e-12)
-    assert np.linalg.norm(res.velocities, axis=2).max() <= compare.V_MAX * (1 + 1e-12)
+    assert np.linalg.norm(res.velocities, axis=2).max() <= scenarios.V_MAX * (1 + 1e-12)
     assert summary["collisions"] == res.metrics["collisions"]
     assert summary["energy"] == pytest.approx(np.mean(res.metrics["energy_per_boid"]))
 
 
 def test_the_planner_methods_run_the_hybrid_planner_with_their_terminal_condition():
-    cfg = compare.scenario_config("default", 0, duration=0.5)
-    assert compare.make_controller("hybrid", cfg).terminal == "free"
-    assert compare.make_controller("hybrid_cv", cfg).terminal == "centre-velocity"
+    cfg = scenarios.scenario_config("default", 0, duration=0.5)
+    assert scenarios.make_controller("hybrid", cfg).terminal == "free"
+    assert scenarios.make_controller("hybrid_cv", cfg).terminal == "centre-velocity"
     summary = compare.run_one("default", "hybrid_cv", 0, duration=0.5)
     assert summary["collisions"] == 0
     assert sum(summary["plan_statuses"].values()) > 0
@@ -135,14 +121,14 @@ def test_rule_based_baselines_align_on_the_default_scenario(method, seed):
     s = compare.run_one("default", method, seed, quick=True)
     assert s["initial_polarization"] < 0.8
     assert s["t_polarized"] is not None, f"final polarization {s['final_polarization']}"
-    assert s["final_polarization"] >= compare.POLARIZED
+    assert s["final_polarization"] >= scenarios.POLARIZED
     assert s["min_component"] == s["n"]                    # the k-NN graph stays connected
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_cbf_qp_never_violates_safety_on_the_default_scenario(seed):
     s, res = compare.run_one("default", "cbf_qp", seed, quick=True, return_result=True)
-    R = compare.R
+    R = scenarios.R
     assert res.metrics["min_distance_exact"]
     assert res.metrics["collisions"] == 0
     assert res.metrics["min_distance"] >= 2 * R
@@ -150,7 +136,7 @@ def test_cbf_qp_never_violates_safety_on_the_default_scenario(seed):
     # independent exact check of every step's motion for the pairs that can come close
     dt = res.times[1] - res.times[0]
     coeffs = np.stack([res.motion(i)[1] for i in range(res.n)], axis=1)   # (steps, N, 4, d)
-    reach = 2 * R + 2 * compare.V_MAX * dt + compare.U_MAX * dt**2 + 1.0
+    reach = 2 * R + 2 * scenarios.V_MAX * dt + scenarios.U_MAX * dt**2 + 1.0
     inside = np.inf
     for step in range(coeffs.shape[0]):
         pairs = cKDTree(res.positions[step]).query_pairs(reach, output_type="ndarray")
@@ -175,7 +161,7 @@ def test_budget_stops_a_run_that_does_not_fit(cells):
     assert [r["status"] for r in stopped["runs"]] == ["not run", "not run"]
     assert all(r["reason"].startswith("exceeded budget 2 s") for r in stopped["runs"])
     assert elapsed < 2.0 + 15.0                              # stopped, not waited for
-    row = compare.cell_row(stopped)
+    row = render.cell_row(stopped)
     assert row[1] == "0/2 (not run: exceeded budget 2 s)"
     assert set(row[2:]) == {"—"}
 
@@ -198,8 +184,8 @@ def test_report_shows_measured_rows_and_budget_misses(cells):
                                "scipy": "1", "cpus": 2, "load": None, "load_after": None,
                                "date": "today"},
                "cells": [fitted, stopped]}
-    text = compare.render_markdown(results)
-    row = compare.cell_row(fitted)
+    text = render.render_markdown(results)
+    row = render.cell_row(fitted)
     summary = fitted["runs"][0]["summary"]
     assert row[2] == format(summary["energy"], ".3g")
     assert "| " + " | ".join(row) + " |" in text
@@ -209,7 +195,7 @@ def test_report_shows_measured_rows_and_budget_misses(cells):
 
 
 def test_the_benchmark_runs_the_planner_warm_started():
-    """The timing wrapper of compare.py passes the loop's hints on (a wrapper without
+    """The timing wrapper of the benchmarks passes the loop's hints on (a wrapper without
     ``warm_start`` would silently run every replan from scratch)."""
     from planner import HybridPlanner
 
@@ -224,9 +210,9 @@ def test_the_benchmark_runs_the_planner_warm_started():
                 p0, v0, t0=t0, centre=centre, neighbours=neighbours, horizon=horizon,
                 hint=hint)
 
-    timed = compare._TimedPlanner(Spy())
+    timed = TimedPlanner(Spy())
     assert timed.warm_start
-    timed_cold = compare._TimedPlanner(HybridPlanner(FlockConfig.default().params(),
+    timed_cold = TimedPlanner(HybridPlanner(FlockConfig.default().params(),
                                                      warm_start=False))
     assert not timed_cold.warm_start
     from planner.flock import simulate
