@@ -4,14 +4,24 @@ Each record holds exactly what one claim's hypotheses are about -- a flock, its 
 neighbourhood switch, a centre trajectory, a planning problem -- as immutable data that the
 report can print. Motions are :class:`~primitives.trajectory.Trajectory` objects (exact
 polynomial pieces), so every check can be done in continuous time.
+
+Regression cases (planning problems captured from flock runs, shrunk counterexamples) are
+data, not code: JSON files in ``verification/data`` (package data), read by
+:func:`load_data` and turned into trajectories by :func:`pieces_trajectory` and
+:func:`arcs_trajectory`. The claims' pins and the tests read them from there.
 """
 
 from __future__ import annotations
 
+import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any
 
 import numpy as np
 
+from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
 
 __all__ = [
@@ -23,6 +33,9 @@ __all__ = [
     "ConsensusFlock",
     "PlanningCase",
     "FlockRun",
+    "load_data",
+    "pieces_trajectory",
+    "arcs_trajectory",
 ]
 
 
@@ -154,3 +167,76 @@ class FlockRun:
 
     config: dict
     kind: str = ""
+
+
+def load_data(name: str) -> dict[str, Any]:
+    """The regression case ``verification/data/<name>.json`` as a dict.
+
+    Parameters
+    ----------
+    name : str
+        File name without ``.json``, e.g. ``"packed_boid"``.
+
+    Returns
+    -------
+    dict
+        The decoded JSON: a captured planner call has ``p0``, ``v0`` (lists of d floats),
+        ``t0``, ``horizon``, ``centre`` (pieces, see :func:`pieces_trajectory`) and
+        ``neighbours`` (a list of pieces).
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {name!r}")
+    if not name or "/" in name or "\\" in name:
+        raise ValueError(f"name must be a file name in verification/data, got {name!r}")
+    path = resources.files("verification").joinpath("data", f"{name}.json")
+    if not path.is_file():
+        raise ValueError(f"name must be a file name in verification/data, got {name!r}")
+    return json.loads(path.read_text())
+
+
+def pieces_trajectory(pieces: Sequence[Sequence[Any]]) -> Trajectory:
+    """A trajectory from ``(t0, t1, coefficients)`` pieces.
+
+    Parameters
+    ----------
+    pieces : sequence of (float, float, array_like of shape (degree + 1, d))
+        Consecutive pieces; coefficients in the local power basis, ascending.
+
+    Returns
+    -------
+    Trajectory
+        One :class:`~primitives.arcs.PolynomialArc` per piece.
+    """
+    return Trajectory([PolynomialArc(t0, t1, np.array(c)) for t0, t1, c in pieces])
+
+
+def arcs_trajectory(arcs: Sequence[dict[str, Any]]) -> Trajectory:
+    """A trajectory from arc records: ``{"kind": "cubic", "t0", "t1", "p", "v", "u", "j"}``
+    or ``{"kind": "coast", "t0", "t1", "p", "v"}``; a coast given only ``t1`` continues
+    the previous arc from its end state.
+
+    Parameters
+    ----------
+    arcs : sequence of dict
+        Positions, velocities, controls and jerks are lists of d floats.
+
+    Returns
+    -------
+    Trajectory
+    """
+    built: list = []
+    for spec in arcs:
+        kind = spec.get("kind")
+        if kind == "cubic":
+            built.append(Cubic(spec["t0"], spec["t1"], np.array(spec["p"]),
+                               np.array(spec["v"]), np.array(spec["u"]), np.array(spec["j"])))
+        elif kind == "coast" and "p" in spec:
+            built.append(Coast(spec["t0"], spec["t1"], np.array(spec["p"]),
+                               np.array(spec["v"])))
+        elif kind == "coast" and built:
+            prev = built[-1]
+            built.append(Coast(prev.t1, spec["t1"], prev.position(prev.t1),
+                               prev.velocity(prev.t1)))
+        else:
+            raise ValueError(f"arcs must be cubic or coast records, got {spec!r}")
+    return Trajectory(built)

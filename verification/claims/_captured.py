@@ -1,164 +1,49 @@
-"""Planning problems captured from flock simulations, kept as literal polynomial pieces.
+"""Planning problems the claims pin, read from ``verification/data`` (package data).
 
-Each is one :func:`planner.plan` call recorded in a run of :func:`planner.simulate`: the
-boid's state, the predicted centre and the predicted safety neighbours, every trajectory as
-``(t0, t1, coefficients)`` pieces (local power basis, ascending). They pin outcomes of the
-claims in :mod:`verification.claims.planner_guarantees`.
+Two kinds of record, both JSON:
+
+* a captured call -- one :func:`planner.plan` call recorded in a run of
+  :func:`planner.simulate`: the boid's state, the predicted centre and the predicted safety
+  neighbours, every trajectory as ``(t0, t1, coefficients)`` pieces (local power basis,
+  ascending; :func:`verification.cases.pieces_trajectory`);
+* a case -- a shrunk planning case: the boid's state, the neighbours as cubic and coast arc
+  records (:func:`verification.cases.arcs_trajectory`), the ``planner.Params`` keywords and
+  the case's kind.
+
+They pin outcomes of the claims in :mod:`verification.claims.planner_guarantees`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from primitives.arcs import PolynomialArc
-from primitives.trajectory import Trajectory
+from ..cases import PlanningCase, arcs_trajectory, load_data, pieces_trajectory
 
-from ..cases import PlanningCase
-
-__all__ = ["PACKED_BOID", "packed_boid_example"]
-
-#: Default scenario (``FlockConfig.default()``), seed 19, t = 5.25 s: a boid at the front of
-#: the flock, two neighbours touching it from behind and beside, g(t0) = -0.23. The touch-set
-#: search once took the wrong side of two of them and returned an uncertified "optimal" plan
-#: of 33.7 J; the direct-transcription optimum is 0.215 J.
-PACKED_BOID = {'centre': [(5.25,
-             6.069917278125457,
-             [[6.042004405225747, 0.8328082269868191],
-              [0.8721037177350616, 0.053298184674499684],
-              [-0.013905368335648753, 0.004038039498252582],
-              [0.0027556134758501714, -0.002194846250019718]]),
-            (6.069917278125457,
-             6.281200062676087,
-             [[6.7492281257238504, 0.8780131576866657],
-              [0.8548587162693214, 0.05549335076668018],
-              [-0.007127243033594045, -0.001360737591407518],
-              [0.0021351254082391975, 3.6875035291587214e-05]]),
-            (6.281200062676087,
-             6.295469824590859,
-             [[6.929547030579066, 0.8896775512660018],
-              [0.8521329274139143, 0.05492328826261051],
-              [-0.005773897308741314, -0.0013373644109970898],
-              [0.002552883819811753, 0.0004635214827623669]]),
-            (6.295469824590859,
-             6.75,
-             [[6.941705596274684, 0.890461022537632],
-              [0.8519697026354492, 0.05488540367435657],
-              [-0.0056646101758269455, -0.0013175213873928859],
-              [0.002552883831782071, 0.0004635214905255513]]),
-            (6.75,
-             6.875,
-             [[7.328020967583996, 0.9151794247645774],
-              [0.8484024897553679, 0.05397498461393785],
-              [-0.0021835219682497546, -0.0006854678742094301],
-              [0.002552883831782071, 0.0004635214905255513]]),
-            (6.875,
-             7.0,
-             [[7.434042147373896, 0.9219164927211961],
-              [0.8479762756929202, 0.053825345215253874],
-              [-0.0012261905313314773, -0.0005116473152623483],
-              [0.002552883831782071, 0.0004635214905255513]]),
-            (7.0,
-             7.125,
-             [[7.5400250087096925, 0.9286375716992131],
-              [0.8477893944897021, 0.053719160956306675],
-              [-0.0002688590944132017, -0.00033782675631526676],
-              [0.0007169575851018711, 0.0009008713501740442]]),
-            (7.125,
-             7.25,
-             [[7.645995882405339, 0.9353489477900397],
-              [0.8477557871029006, 0.05367693261176726],
-              [0.0, 0.0],
-              [0.0, 0.0]])],
- 'horizon': 2.0,
- 'neighbours': [[(5.25,
-                  6.875,
-                  [[5.4119334235200105, -0.21915888691173527],
-                   [0.6297485868039269, 0.25358442937668646]]),
-                 (6.875,
-                  7.25,
-                  [[6.435274877076392, 0.19291581082538023],
-                   [0.6297485868039269, 0.25358442937668646]])],
-                [(5.25,
-                  6.75,
-                  [[4.052982719782274, 0.832201245971316],
-                   [0.5680572171692301, 0.003754114598162772]]),
-                 (6.75,
-                  7.25,
-                  [[4.9050685455361185, 0.8378324178685601],
-                   [0.5680572171692301, 0.003754114598162772]])],
-                [(5.25,
-                  7.0,
-                  [[5.65600926380102, 0.9344099247175052],
-                   [0.7005063956491329, 0.07530787899033255]]),
-                 (7.0,
-                  7.25,
-                  [[6.881895456187003, 1.0661987129505872],
-                   [0.7005063956491329, 0.07530787899033255]])],
-                [(5.25,
-                  7.0,
-                  [[6.806006531571221, 1.5388396173204923],
-                   [1.2441606641056795, 0.037352028350570596],
-                   [-0.05783167677042629, 0.013776520578927528],
-                   [0.0110155574800812, -0.002624099157890957]]),
-                 (7.0,
-                  7.25,
-                  [[8.86521468701654, 1.6323327297826344],
-                   [1.1429552297574335, 0.06146093936369376],
-                   [0.0, 0.0],
-                   [0.0, 0.0]])],
-                [(5.25,
-                  6.75,
-                  [[6.881419945536203, 0.8927709299244688],
-                   [1.1383184012107614, -0.1383759757877612]]),
-                 (6.75,
-                  7.25,
-                  [[8.588897547352346, 0.6852069662428271],
-                   [1.1383184012107614, -0.1383759757877612]])],
-                [(5.25,
-                  6.069917278125457,
-                  [[7.443674547143758, 1.0177865308988687],
-                   [0.9518310414716386, 0.08816663251900694],
-                   [-0.025600533243466225, 0.010451716410587964],
-                   [0.005518123375019828, -0.010544978342227349]]),
-                 (6.069917278125457,
-                  6.281200062676087,
-                  [[8.209928534193567, 1.0912897883292159],
-                   [0.9209793151559353, 0.08403867945065525],
-                   [-0.01202731914944607, -0.015486313410164862],
-                   [0.0017951949693539877, 0.0028453493696404806]]),
-                 (6.281200062676087,
-                  6.295469824590859,
-                  [[8.403995635726803, 1.1083812357026395],
-                   [0.9161373989403565, 0.07787574934165589],
-                   [-0.01088943777363689, -0.013682793396653802],
-                   [0.004301745438789317, 0.005405228054465159]]),
-                 (6.295469824590859,
-                  7.125,
-                  [[8.417066493416664, 1.109489733636703],
-                   [0.915829247414532, 0.07748855087006515],
-                   [-0.010705283123948443, -0.013451399444356998],
-                   [0.004301745510611227, 0.005405228101044266]]),
-                 (7.125,
-                  7.25,
-                  [[9.171863474494339, 1.1675980373779247],
-                   [0.9069488920269185, 0.06633020912948927],
-                   [0.0, 0.0],
-                   [0.0, 0.0]])]],
- 'p0': [7.4246308429681696, 0.4969151054691989],
- 't0': 5.25,
- 'v0': [1.0728063848749483, 0.13360947476166443]}
-
-
-def _trajectory(pieces) -> Trajectory:
-    return Trajectory([PolynomialArc(t0, t1, np.array(c)) for t0, t1, c in pieces])
+__all__ = ["packed_boid_example", "case_example"]
 
 
 def packed_boid_example() -> PlanningCase:
-    """:data:`PACKED_BOID` as a case: the centre given as the one "neighbour" whose mean it is
-    (``k = 1``), the safety neighbours as ``others``; the default scenario's parameters."""
-    c = PACKED_BOID
-    centre = _trajectory(c["centre"])
-    others = tuple(_trajectory(p) for p in c["neighbours"])
+    """The captured call ``packed_boid`` as a case: the centre given as the one "neighbour"
+    whose mean it is (``k = 1``), the safety neighbours as ``others``; the default scenario's
+    parameters.
+
+    Default scenario (``FlockConfig.default()``), seed 19, t = 5.25 s: a boid at the front of
+    the flock, two neighbours touching it from behind and beside, g(t0) = -0.23. The
+    touch-set search once took the wrong side of two of them and returned an uncertified
+    "optimal" plan of 33.7 J; the direct-transcription optimum is 0.215 J.
+    """
+    c = load_data("packed_boid")
+    centre = pieces_trajectory(c["centre"])
+    others = tuple(pieces_trajectory(p) for p in c["neighbours"])
     return PlanningCase(np.array(c["p0"]), np.array(c["v0"]), c["t0"], (centre,), others,
                         dict(R=0.25, D=1.5, k=1, alpha=10.0, horizon=c["horizon"]),
                         "captured")
+
+
+def case_example(name: str) -> PlanningCase:
+    """The case record ``verification/data/<name>.json``: its neighbours are also the
+    boids the safety constraint is checked against."""
+    c = load_data(name)
+    nb = tuple(arcs_trajectory(a) for a in c["neighbours"])
+    return PlanningCase(np.array(c["p0"]), np.array(c["v0"]), c["t0"], nb, nb,
+                        dict(c["params"]), c["kind"])

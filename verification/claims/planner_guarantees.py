@@ -13,7 +13,7 @@ from ..exact import CentreSegment, largest_g, safety_margin
 from ..planning import case_centre, oracle_for, plan_case
 from ..strategies import planning_cases
 from ..tolerances import ORACLE_ATOL, ORACLE_RTOL, SAFETY_ATOL
-from ._captured import packed_boid_example
+from ._captured import case_example, packed_boid_example
 
 __all__ = [
     "summary_example",
@@ -189,16 +189,9 @@ FEASIBLE = Claim(name="Planner: plans are feasible", paper="Library guarantee "
                  budget={"ci": 6, "thorough": 40})
 
 def summary_example() -> PlanningCase:
-    """Three coasting neighbours, limits set; the plan is a terminal touch."""
-    from primitives.arcs import Coast
-    from primitives.trajectory import Trajectory
-
-    nb = (Trajectory([Coast(0, 1, np.array([0.75, 0.0]), np.zeros(2))]),
-          Trajectory([Coast(0, 1, np.zeros(2), np.array([0.0, 1.0]))]),
-          Trajectory([Coast(0, 1, np.array([0.75, 0.75]), np.zeros(2))]))
-    return PlanningCase(np.array([0.0, 0.75]), np.array([-1.0, 1 / 3]), 0.0, nb, nb,
-                        dict(R=0.1875, D=2 ** 0.5, k=3, horizon=1.0,
-                             v_max=2.1091851067789196, u_max=1.0), "limits")
+    """Three coasting neighbours, limits set; the plan is a terminal touch
+    (``verification/data/three_coasting_neighbours.json``)."""
+    return case_example("three_coasting_neighbours")
 
 
 SUMMARY = Claim(name="Planner: reported constraint summary", paper="planner.plans."
@@ -224,18 +217,9 @@ CERTIFIED = Claim(name="Planner: certified optimality", paper="Library guarantee
 
 def safety_touch_example() -> PlanningCase:
     """One neighbour (k = 1) accelerating across the boid's path; the plan touches its
-    safety circle (a touch set with a safety point)."""
-    from primitives.arcs import Coast, Cubic
-    from primitives.trajectory import Trajectory
-
-    ta, H = 0.6530573829206514, 1.0645227365908723
-    cub = Cubic(0.0, ta, np.array([1.0473426744103032, 0.4296959352671779]),
-                np.array([0.0, -0.01]), np.array([0.9977926004103264, 0.0]), np.zeros(2))
-    nb = (Trajectory([cub, Coast(ta, H, cub.position(ta), cub.velocity(ta))]),)
-    return PlanningCase(np.array([0.0, 1.0640583754775845]),
-                        np.array([1.401749447804292, -0.8590222178461183]), 0.0, nb, nb,
-                        dict(R=0.13717187541536865, D=2.0274267940175608, k=1, horizon=H),
-                        "safety")
+    safety circle, a touch set with a safety point
+    (``verification/data/crossing_neighbour.json``)."""
+    return case_example("crossing_neighbour")
 
 
 UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="DESIGN.md: the "
