@@ -1,5 +1,6 @@
-"""Tests for planner.hybrid.plan: feasibility (checked independently), structures, statuses,
-validation and degenerate input."""
+"""Tests for planner.hybrid: plan's feasibility (checked independently), structures, statuses,
+validation and degenerate input; the problem prepare builds, the hint points a warm start
+keeps, and solve_problem with and without its fallbacks."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from planner.hybrid import plan
+from planner.hybrid import HINT_KINDS, hint_points, plan, prepare, solve_problem
 from planner.params import Params
 from planner.separation import push_direction
+from planner.touchset import Point
 from primitives import Coast, Cubic, Trajectory, exact, junctions
 from primitives.tolerances import FEASIBILITY_ATOL
 from verification import exact as vexact
@@ -337,3 +339,103 @@ def test_push_is_away_from_the_neighbours_or_from_the_closest_when_they_cancel()
     # squeezed between two: the sum nearly cancels, so away from the closer one
     np.testing.assert_allclose(push_direction(np.zeros(2), np.array([[0.3, 0.0], [-0.31, 0.0]])),
                                [-1.0, 0.0])
+
+
+# ----------------------------------------------------------------------------- the pieces of plan
+# prepare (the validated problem), hint_points (a warm start's points) and solve_problem (plan
+# on a built problem, with the partial and separating fallbacks as switches).
+def _pieces_at(pieces, t: float) -> np.ndarray:
+    b, c = np.asarray(pieces.breaks), np.asarray(pieces.coeffs)
+    k = int(np.clip(np.searchsorted(b, t, side="right") - 1, 0, c.shape[0] - 1))
+    return sum(c[k, i] * (t - b[k]) ** i for i in range(c.shape[1]))
+
+
+def test_prepare_builds_the_problem_on_the_horizon_from_the_predictions():
+    first = Cubic(0.0, 0.6, np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 0.5]),
+                  np.zeros(2))
+    centre = Trajectory([first, Coast(0.6, 0.8, first.position(0.6), first.velocity(0.6))])
+    nb = Trajectory([Coast(-1.0, 0.5, np.array([1.0, 1.0]), np.array([0.0, -1.0]))])
+    problem = prepare([0.1, 0.0], [0.0, 0.2], t0=0.25, centre=centre,
+                      params=Params(R=0.1, D=1.0), neighbours=[nb], horizon=1.0)
+    assert problem.t0 == 0.25 and problem.tf == 1.25 and problem.horizon == 1.0
+    grid = np.asarray(problem.grid)
+    assert grid[0] == 0.25 and grid[-1] == 1.25 and np.all(np.diff(grid) > 0)
+    assert {0.5, 0.6, 0.8} <= set(np.round(grid, 12).tolist())  # every prediction's breaks
+    np.testing.assert_array_equal(problem.p0, [0.1, 0.0])
+    assert problem.terminal is None and len(problem.neighbours) == 1
+    # the predictions on the horizon, coasted past their ends
+    for t in np.linspace(0.25, 1.25, 11):
+        c = centre.position(min(t, 0.8)) + (t - min(t, 0.8)) * centre.velocity(0.8)
+        np.testing.assert_allclose(_pieces_at(problem.centre, t), c, atol=1e-12)
+        q = nb.position(min(t, 0.5)) + (t - min(t, 0.5)) * nb.velocity(0.5)
+        np.testing.assert_allclose(_pieces_at(problem.neighbours[0], t), q, atol=1e-12)
+
+
+def test_prepare_defaults_to_the_params_horizon_and_validates_the_terminal_state():
+    centre = Trajectory([Coast(0.0, 1.0, np.zeros(2), np.zeros(2))])
+    prm = Params(R=0.1, D=1.0, horizon=1.5)
+    problem = prepare([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=centre, params=prm,
+                      terminal=(None, [1.0, 0.0]))
+    assert problem.tf == 1.5
+    assert problem.terminal[0] is None
+    np.testing.assert_array_equal(problem.terminal[1], [1.0, 0.0])
+    with pytest.raises(ValueError, match=r"terminal\[1\]"):
+        prepare([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=centre, params=prm,
+                terminal=([0.0, 0.0], [0.0, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="horizon"):
+        prepare([0.0, 0.0], [0.0, 0.0], t0=1e20, centre=centre, params=prm, horizon=1e-9)
+
+
+def test_plan_is_solve_problem_on_the_prepared_problem():
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        cv = rng.uniform(-1.0, 1.0, 2)
+        centre = Trajectory([Cubic(0.0, 1.0, np.zeros(2), cv, rng.uniform(-0.5, 0.5, 2),
+                                   np.zeros(2))])
+        nbs = [Trajectory([Coast(0.0, 1.0, rng.uniform(-1.5, 1.5, 2), cv)]) for _ in range(3)]
+        p0, v0 = rng.uniform(-0.5, 0.5, 2), cv + rng.uniform(-1.0, 1.0, 2)
+        prm = Params(R=0.1, D=1.0)
+        if min(np.linalg.norm(n.position(0.0) - p0) for n in nbs) < 0.25:
+            continue
+        a = plan(p0, v0, t0=0.0, centre=centre, params=prm, neighbours=nbs)
+        b = solve_problem(prepare(p0, v0, t0=0.0, centre=centre, params=prm, neighbours=nbs))
+        assert (a.status, a.structure, a.energy) == (b.status, b.structure, b.energy)
+
+
+def test_hint_points_sort_drop_the_past_and_normalise():
+    centre = Trajectory([Coast(0.0, 1.0, np.zeros(2), np.zeros(2))])
+    nb = Trajectory([Coast(0.0, 1.0, np.array([0.8, 0.0]), np.array([-1.0, 0.0]))])
+    problem = prepare([0.0, 0.0], [0.2, 0.0], t0=0.5, centre=centre,
+                      params=Params(R=0.1, D=1.0), neighbours=[nb], horizon=1.0)
+    hint = (Point("safety", 1.2, np.int64(0), np.array([0.0, -3.0])),
+            Point("task", 0.5),                      # at t0: the past, dropped
+            Point("task", 1.6),                      # after tf: dropped
+            Point("speed", 0.9, 4, np.array([1.0, 0.0])),
+            Point("task", 1.5))                      # at tf: kept
+    pts = hint_points(problem, hint)
+    assert [p.kind for p in pts] == ["speed", "safety", "task"]
+    assert [p.time for p in pts] == [0.9, 1.2, 1.5]
+    speed, safety, _ = pts
+    assert speed.neighbour == -1 and speed.normal is None
+    assert safety.neighbour == 0 and type(safety.neighbour) is int
+    np.testing.assert_allclose(safety.normal, [0.0, -1.0])
+    assert hint_points(problem, None) == () and hint_points(problem, ()) == ()
+    assert set(HINT_KINDS) >= {"task", "safety", "speed"}
+
+
+def test_solve_problem_without_the_fallbacks_reports_infeasible():
+    # in contact at t0: the separating plan, or infeasible without it
+    nb = Trajectory([Coast(0.0, 2.0, np.array([0.3, 0.0]), np.array([-0.4, 0.0]))])
+    contact = prepare([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_SEPARATE,
+                      neighbours=[nb])
+    assert solve_problem(contact).status == "separating"
+    off = solve_problem(contact, separate=False)
+    assert off.status == "infeasible" and "no plan can be safe" in off.message
+    assert "no push" not in off.message
+    # boxed in from t = 1 s on: a partial plan, or infeasible without the shorter stretches
+    boxed_nb = Trajectory([Coast(0.0, 2.0, np.array([2.0, 0.0]), np.array([-2.0, 0.0]))])
+    boxed = prepare([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_BOXED_PARAMS,
+                    neighbours=[boxed_nb])
+    assert solve_problem(boxed).status == "partial"
+    whole = solve_problem(boxed, partial=False)
+    assert whole.status == "infeasible" and whole.safe_until is None
