@@ -170,12 +170,9 @@ def markdown_table(columns: Sequence[str], rows: Iterable[Iterable[object]]) -> 
     return table_head(columns) + [table_row(r) for r in rows]
 
 
-class TimedPlanner:
-    """A planning controller that adds up the wall and CPU time spent in it and the statuses.
-
-    The flock loop passes touch-point hints on to a warm-starting controller
-    (``warm_start`` is the wrapped one's).
-    """
+class _Timed:
+    """The wrapped controller and what the wrappers add up: wall and CPU seconds, calls and
+    CBF relaxations."""
 
     def __init__(self, inner):
         self.inner = inner
@@ -183,6 +180,17 @@ class TimedPlanner:
         self.cpu = 0.0
         self.calls = 0
         self.relaxed = 0
+
+
+class TimedPlanner(_Timed):
+    """A planning controller that adds up the wall and CPU time spent in it and the statuses.
+
+    The flock loop passes touch-point hints on to a warm-starting controller
+    (``warm_start`` is the wrapped one's).
+    """
+
+    def __init__(self, inner):
+        super().__init__(inner)
         self.statuses: Counter[str] = Counter()
         self.warm_start = bool(getattr(inner, "warm_start", False))
 
@@ -197,15 +205,8 @@ class TimedPlanner:
         return out
 
 
-class TimedReactive:
+class TimedReactive(_Timed):
     """A reactive controller that adds up the time spent in it (and CBF relaxations)."""
-
-    def __init__(self, inner):
-        self.inner = inner
-        self.wall = 0.0
-        self.cpu = 0.0
-        self.calls = 0
-        self.relaxed = 0
 
     def control(self, positions, velocities, neighbours) -> np.ndarray:
         w, c = time.perf_counter(), time.process_time()
