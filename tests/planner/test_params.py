@@ -1,4 +1,4 @@
-"""Tests for planner.params.Params: validation, defaults and the record."""
+"""Tests for planner.params.Params and planner.plans: validation and records."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from planner.params import Params
+from planner.plans import STATUSES, ConstraintSummary
 
 
 def test_defaults_and_types():
@@ -55,3 +56,10 @@ def test_bad_types_name_the_field(kw, field):
 def test_value_in_message():
     with pytest.raises(ValueError, match=r"-2\.5"):
         Params(R=-2.5, D=1.0)
+
+
+def test_constraint_summary_unpacks():
+    s = ConstraintSummary(-0.1, 1.0, 0.2, 0.5, 3, 1.0, 0.0, 2.0, 0.0)
+    g, m = s
+    assert (g, m) == (-0.1, 0.2)
+    assert set(STATUSES) == {"optimal", "slack", "partial", "separating", "infeasible"}
