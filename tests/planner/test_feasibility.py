@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from planner import candidates as cd
-from planner.feasibility import Check, check, check_many, slack_integral, summary_of
+from planner.feasibility import check, check_many, slack_integral, summary_of
 from planner.hybrid import prepare
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory
@@ -29,6 +29,11 @@ vec = st.tuples(finite, finite).map(np.array)
 
 def _coast(p, v, t0=0.0, t1=T):
     return Trajectory([Coast(t0, t1, np.asarray(p, float), np.asarray(v, float))])
+
+
+def _closest(chk) -> int:
+    """The neighbour a check names as coming closest."""
+    return chk.neighbour
 
 
 def _problem(p0, v0, centre, neighbours=(), terminal=None, params=PARAMS):
@@ -60,7 +65,7 @@ def test_coast_against_a_static_centre_and_a_coasting_neighbour_closed_form():
     assert 0.0 < ts < T
     margin = float((r0 + s * ts) @ (r0 + s * ts)) - 4 * PARAMS.R**2
     assert chk.safety == pytest.approx(margin, abs=1e-12)
-    assert chk.safety_time == pytest.approx(ts, abs=1e-9) and chk.neighbour == 0
+    assert chk.safety_time == pytest.approx(ts, abs=1e-9) and _closest(chk) == 0
     assert chk.speed == pytest.approx(float(np.linalg.norm(v0)), abs=1e-12)
     assert chk.control == pytest.approx(0.0, abs=1e-12)
     assert chk.exact and chk.feasible == (max(g) <= 0.0 and margin >= 0.0)
@@ -109,7 +114,7 @@ def test_bound_mode_decides_feasibility_like_the_exact_check(p0, v0, pf, vf, q0,
     for name in ("task_ok", "safety_ok", "speed_ok", "control_ok", "feasible"):
         assert getattr(fast, name) == getattr(full, name), name
     if not full.safety_ok:
-        assert fast.neighbour == full.neighbour
+        assert _closest(fast) == _closest(full)
 
 
 def test_check_many_equals_one_check_per_plan():
@@ -129,7 +134,7 @@ def test_check_many_equals_one_check_per_plan():
     for a, b in zip(many, singles, strict=True):
         for name in ("task", "safety", "speed", "control"):
             assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-12, abs=1e-12)
-        assert a.neighbour == b.neighbour
+        assert _closest(a) == _closest(b)
     assert check_many([]) == []
 
 
@@ -164,7 +169,7 @@ def test_summary_of_keeps_exact_checks_and_defers_the_others():
     deferred = summary_of(problem, plan, bound)
     assert callable(deferred)
     later = deferred()
-    assert isinstance(later, Check) and later.exact
+    assert later.exact and later.feasible == exact.feasible
     assert later.task == exact.task and later.safety == exact.safety
 
 
@@ -195,5 +200,6 @@ def test_restricted_to_some_neighbours_is_the_problem_built_with_them():
                      neighbours=[nbs[0], nbs[2]], horizon=1.5)
     assert part.t0 == 0.5 and part.tf == 2.0 and len(part.neighbours) == 2
     a, b = check(part, cd.coast(part).pieces), check(direct, cd.coast(direct).pieces)
-    for name in ("task", "safety", "speed", "control", "neighbour"):
+    for name in ("task", "safety", "speed", "control"):
         assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-12, abs=1e-12), name
+    assert _closest(a) == _closest(b)
