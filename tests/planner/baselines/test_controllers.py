@@ -1,7 +1,6 @@
 """Tests of the reactive baseline flocking controllers (planner.baselines) as one family: the
-package's exports, the shared calling convention, the validation of parameters and input
-(planner.baselines._validation), and three-dimensional flocks; the helpers the other test
-modules of the baselines share.
+package's exports, the shared calling convention, the validation of parameters and input,
+and three-dimensional flocks; the helpers the other test modules of the baselines share.
 
 Each module has its own tests: ``test_stepping.py`` (the limits and the zero-order-hold
 step), ``test_reynolds.py``, ``test_olfati_saber.py``, ``test_small_qp.py`` and
