@@ -69,7 +69,7 @@ def _name(j: int) -> str:
 
 
 class _Names:
-    """``names[j]`` of :func:`planner.pieces.stack_on_grid`, built only for a message."""
+    """``names[j]`` of :func:`primitives.pieces.stack_on_grid`, built only for a message."""
 
     __slots__ = ()
 

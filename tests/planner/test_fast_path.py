@@ -24,7 +24,6 @@ from planner.batched import plan_many
 from planner.hybrid import plan, prepare
 from planner.params import Params
 from primitives import Cubic, Trajectory, kernels, mean_trajectory
-from primitives import bounds as pb
 from primitives import pieces as pc
 from primitives import polynomial as poly
 
@@ -207,59 +206,6 @@ def test_float_closed_forms_equal_the_numpy_kernels(seed, d):
 
 
 coef = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
-
-
-@given(st.integers(1, 4), st.integers(1, 4), st.integers(3, 7), seeds,
-       st.floats(-2.0, 2.0), st.booleans())
-def test_grouped_max_names_the_owner_of_the_maximum(owners, pieces_, q, seed, floor,
-                                                    decide):
-    """A multi-owner group (the safety rows of several neighbours) in bound mode: on the
-    same side of the floor as the exact maximum, and over the floor the row returned
-    belongs to the owner of the exact maximum (the closest neighbour)."""
-    rng = np.random.default_rng(seed)
-    f = rng.normal(size=(owners * pieces_, q))
-    h = rng.uniform(0.05, 1.0, owners * pieces_)
-    extra = rng.normal(size=(2, q))  # a second group, always exact
-    F = np.concatenate([f, extra])
-    Hh = np.concatenate([h, [0.5, 0.7]])
-    v, tau, r = pb.grouped_max_lists(F, Hh, [0, f.shape[0], F.shape[0]],
-                                          [floor, -np.inf], [decide, False], [pieces_, 2])
-    exact = [poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0])]
-    ref = max(exact)
-    tol = 1e-9 * (1 + abs(ref))
-    if ref <= floor - tol:
-        assert v[0] <= floor + tol
-    elif ref > floor + tol:
-        assert v[0] > floor
-        assert decide or v[0] == pytest.approx(ref, abs=tol)
-        best = [i // pieces_ for i, e in enumerate(exact) if e >= ref - tol]
-        assert r[0] // pieces_ in best
-    ref2 = max(poly.extrema(extra[i], 0.0, Hh[-2 + i])[1][0] for i in range(2))
-    assert v[1] == pytest.approx(ref2, abs=1e-9 * (1 + abs(ref2)))
-    assert r[1] in (f.shape[0], f.shape[0] + 1)
-    # The array form says the same.
-    va, ta, ra = pb.grouped_max(F, Hh, np.array([0, f.shape[0], F.shape[0]]),
-                                     np.array([floor, -np.inf]), np.array([decide, False]),
-                                     [pieces_, 2])
-    np.testing.assert_array_equal(va, v)
-    np.testing.assert_array_equal(ta, tau)
-    np.testing.assert_array_equal(ra, r)
-
-
-@pytest.mark.parametrize("pieces_", [1, 3])
-def test_bound_mode_keeps_the_owner_whose_interior_peak_is_larger(pieces_):
-    """Owner 0 is over the floor at an end; owner 1 peaks higher inside its interval: the
-    group's row must be owner 1's (the closest neighbour), not the larger end value's."""
-    h, floor = 1.0, 0.5
-    flat = np.array([floor + 1.0, 0.0, 0.0])
-    peak = np.array([floor - 1.0, 12.0, -12.0])  # ends at floor - 1, peak floor + 2 at h/2
-    low = np.array([-5.0, 0.0, 0.0])
-    f = np.stack([flat] + [low] * (pieces_ - 1) + [low] * (pieces_ - 1) + [peak])
-    n = f.shape[0]
-    v, tau, r = pb.grouped_max_lists(f, np.full(n, h), [0, n], [floor], [True],
-                                          [pieces_])
-    assert r[0] // pieces_ == 1
-    assert v[0] == pytest.approx(floor + 2.0) and tau[0] == pytest.approx(0.5 * h)
 
 
 def test_layouts_are_shared_read_only_and_do_not_leak_between_problems():

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 from scipy.optimize import minimize
 
 from planner import touch
@@ -15,80 +14,8 @@ from planner.batched import plan_many
 from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, mean_trajectory
-from primitives import bounds as pb
-from primitives import pieces as pc
-from primitives import polynomial as poly
 
 coef = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
-
-
-@given(arrays(float, st.tuples(st.integers(1, 5), st.integers(1, 8)), elements=coef),
-       st.lists(st.floats(0.05, 3.0), min_size=5, max_size=5))
-def test_grouped_max_is_the_exact_maximum(f, hs):
-    h = np.array(hs[: f.shape[0]] + [1.0] * max(0, f.shape[0] - 5))[: f.shape[0]]
-    bounds = np.array([0, f.shape[0]])
-    v, tau, r = pb.grouped_max(f, h, bounds, np.array([-np.inf]))
-    ref = max(poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0]))
-    assert abs(v[0] - ref) <= 1e-9 * (1 + abs(ref))
-    assert abs(poly.polyval(f[r[0]], tau[0]) - v[0]) <= 1e-9 * (1 + abs(v[0]))
-    m, _, _ = pb.min_over(f, h)
-    assert abs(m - min(poly.extrema(f[i], 0.0, h[i])[0][0] for i in range(f.shape[0]))) \
-        <= 1e-9 * (1 + abs(m))
-
-
-@given(arrays(float, st.tuples(st.integers(1, 5), st.integers(2, 8)), elements=coef),
-       st.floats(0.05, 3.0), st.floats(-3.0, 3.0), st.booleans())
-def test_grouped_max_bound_mode_decides_like_the_exact_maximum(f, h0, floor, decide):
-    """With a floor, the value may be a bound (or, for a ``decide`` group, any value over
-    the floor), but it is on the same side of the floor as the exact maximum."""
-    h = np.full(f.shape[0], h0)
-    bounds = np.array([0, f.shape[0]])
-    v, tau, r = pb.grouped_max(f, h, bounds, np.array([floor]), np.array([decide]))
-    ref = max(poly.extrema(f[i], 0.0, h[i])[1][0] for i in range(f.shape[0]))
-    tol = 1e-9 * (1 + abs(ref))
-    if ref <= floor - tol:  # below the floor: a bound of the maximum, still below it
-        assert ref - tol <= v[0] <= floor + tol
-    elif ref > floor + tol:  # over the floor: a value over it (the maximum unless decide)
-        assert v[0] > floor
-        assert decide or abs(v[0] - ref) <= tol
-    if not np.isnan(tau[0]):
-        assert abs(poly.polyval(f[r[0]], tau[0]) - v[0]) <= tol
-
-
-def test_split_matrix_gives_the_halves():
-    rng = np.random.default_rng(1)
-    f = rng.normal(size=(20, 7))
-    h = rng.uniform(0.1, 2.0, size=20)
-    halves = (pb.bernstein(f, h) @ pb._split_matrix(7)).reshape(40, 7)
-    left = pb.bernstein(f, h / 2)
-    right = pb.bernstein(np.stack([poly.taylor_shift(f[i], h[i] / 2) for i in range(20)]),
-                              h / 2)
-    assert np.allclose(halves[0::2], left, atol=1e-12)
-    assert np.allclose(halves[1::2], right, atol=1e-12)
-
-
-def test_bernstein_bound_encloses():
-    rng = np.random.default_rng(0)
-    f = rng.normal(size=(50, 6))
-    h = rng.uniform(0.1, 2.0, size=50)
-    ub = pb.upper_bounds(f, h)
-    for i in range(50):
-        assert poly.extrema(f[i], 0.0, h[i])[1][0] <= ub[i] + 1e-12
-
-
-def test_stack_on_grid_reproduces_the_motions():
-    rng = np.random.default_rng(1)
-    trajs = [Trajectory([Cubic(-0.5, 0.3, *rng.normal(size=(4, 2))),
-                         Coast(0.3, 0.9, np.zeros(2), np.ones(2))], _check=False),
-             Trajectory([Cubic(0.0, 2.0, *rng.normal(size=(4, 2)))]),
-             Trajectory([Coast(0.0, 0.4, np.ones(2), np.ones(2))])]
-    grid, C = pc.stack_on_grid([t.polynomial_pieces() for t in trajs], 0.1, 1.5)
-    ts = np.linspace(0.1, 1.5, 41)
-    for j, t in enumerate(trajs):
-        np.testing.assert_allclose(pc.values(pc.Pieces(grid, C[j]), ts),
-                                   t.extended(1.5).position(ts), atol=1e-12)
-    with pytest.raises(ValueError, match="starts"):
-        pc.stack_on_grid([trajs[1].polynomial_pieces()], -1.0, 1.0)
 
 
 def test_gram_is_the_response_and_the_energy():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from numpy.polynomial import polynomial as npoly
 
 from primitives import polynomial as poly
 from tests.primitives.test_strategies import reals
@@ -108,3 +109,42 @@ def test_bernstein_coefficients_enclose_and_interpolate_the_ends():
     v = poly.polyval(c, t)
     assert b[0] == pytest.approx(v[0]) and b[-1] == pytest.approx(v[-1])
     assert b.min() <= v.min() + 1e-12 and b.max() >= v.max() - 1e-12
+
+
+@given(st.lists(st.floats(-2.0, 2.0), min_size=1, max_size=6),
+       st.floats(0.5, 3.0), st.booleans())
+def test_chosen_roots_are_found(roots, scale, double):
+    roots = sorted(roots)
+    if double:  # a tangential touch: the first root twice
+        roots = sorted(roots + [roots[0]])
+    c = scale * npoly.polyfromroots(roots)
+    found = poly.real_roots_batch(c[None], -2.5, 2.5)[0]
+    found = found[~np.isnan(found)]
+    for r in roots:  # every chosen root is found (double roots to about sqrt(eps) * scale)
+        assert np.min(np.abs(found - r)) <= 1e-6 * (1.0 + abs(r)) or \
+            abs(npoly.polyval(found, c)).min() <= 1e-9
+    # nothing else: each value found is a root
+    assert np.all(np.abs(npoly.polyval(found, c)) <= 1e-8 * (1.0 + np.abs(c).sum()))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_batch_rows_agree_with_the_scalar_entry_point(seed):
+    rng = np.random.default_rng(seed)
+    f = rng.normal(size=(6, 5))
+    f[2, 3:] = 0.0  # lower degree rows share the batch
+    f[4] = 0.0  # identically zero: no isolated roots
+    lo, hi = -1.0, 1.5
+    batch = poly.real_roots_batch(f, lo, hi)
+    for r in range(f.shape[0]):
+        row = batch[r][~np.isnan(batch[r])]
+        np.testing.assert_array_equal(row, poly.real_roots(f[r], lo, hi))
+        assert np.all(np.diff(row) >= 0.0) and np.all((row >= lo) & (row <= hi))
+
+
+def test_per_row_intervals_and_nan_padding():
+    f = np.array([[-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]])  # t^2 - 1 twice
+    out = poly.real_roots_batch(f, np.array([-2.0, 0.0]), np.array([0.0, 2.0]))
+    assert out.shape == (2, 2)
+    np.testing.assert_allclose(out[0, 0], -1.0)
+    np.testing.assert_allclose(out[1, 0], 1.0)
+    assert np.isnan(out[:, 1]).all()
