@@ -5,6 +5,8 @@ long verification runs: ``HYPOTHESIS_PROFILE=thorough pytest``.
 """
 
 import os
+import pathlib
+import sys
 
 from hypothesis import HealthCheck, settings
 
@@ -17,3 +19,10 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# ``tests`` is a package (so that test modules in its subpackages may share basenames);
+# the flat modules still import their siblings by plain name (``from test_planner import
+# ...``), so the folder goes on the path -- last, so that it never shadows the library.
+_HERE = str(pathlib.Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.append(_HERE)

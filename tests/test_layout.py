@@ -1,4 +1,8 @@
-"""The architecture as tests: imports go one way and every public module declares __all__."""
+"""The architecture as tests: imports go one way and every public module declares __all__.
+
+``primitives`` < ``planner`` < ``verification`` < ``cdflock``: a package imports only those
+before it (``cdflock`` re-exports the main API of the three and none of them imports it).
+"""
 
 import ast
 import importlib
@@ -7,7 +11,7 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-ORDER = {"primitives": 0, "planner": 1, "verification": 2}
+ORDER = {"primitives": 0, "planner": 1, "verification": 2, "cdflock": 3}
 
 
 def _modules():
@@ -51,3 +55,20 @@ def test_public_modules_declare_all(pkg, path):
     assert hasattr(mod, "__all__"), f"{mod.__name__} has no __all__"
     for name in mod.__all__:
         assert hasattr(mod, name), f"{mod.__name__}.__all__ names missing {name}"
+
+
+def test_cdflock_sits_on_top_of_the_three_packages():
+    text = (ROOT / "cdflock" / "__init__.py").read_text()
+    for pkg in ("primitives", "planner", "verification"):
+        assert f"import {pkg}" in text
+        assert ORDER[pkg] < ORDER["cdflock"]
+
+
+@pytest.mark.parametrize("pkg", sorted(ORDER))
+def test_every_package_ships_py_typed(pkg):
+    assert (ROOT / pkg / "py.typed").is_file()
+    import tomllib
+
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "py.typed" in data["package-data"][pkg]
+    assert f"{pkg}*" in data["packages"]["find"]["include"]
