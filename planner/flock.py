@@ -65,8 +65,8 @@ method alike.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import multiprocessing
-import sys
 import time as _time
 from collections.abc import Callable, Sequence
 
@@ -105,6 +105,8 @@ from .plan_store import (
     trajectory_pieces,
 )
 from .result import Event, FlockResult, pack_motions
+
+_log = logging.getLogger(__name__)
 
 #: How many times a boid is planned again, with the boids its new plan would meet added to
 #: its safety set, before the plan is rejected (see :meth:`_Planning.replan`).
@@ -200,30 +202,39 @@ class _Workers:
 # ---------------------------------------------------------------------------------------
 # the loop
 # ---------------------------------------------------------------------------------------
-def _progress(total: int, enabled: bool) -> Callable[[int], None]:
-    if not enabled:
-        return lambda _s: None
-    try:
+def _progress(total: int, progress, config: FlockConfig) -> Callable[[int], None]:
+    """The loop's per-step callback: the cost estimate in the log, and the progress bar.
+
+    Before the run the size of the job is logged (``INFO``); after the first simulated step
+    the wall time that step took and the expected wall time of the whole run. ``progress``
+    is ``False`` (no bar), ``True`` (a tqdm bar on stderr) or a callable
+    ``progress(step, total)`` called after every step.
+    """
+    if not (isinstance(progress, bool | np.bool_) or callable(progress)):
+        raise TypeError(f"progress must be True, False or a callable, got {progress!r}")
+    _log.info("simulating %d boids over %s s: %d steps of %s s", config.n,
+              float(config.duration), total, float(config.step))
+    start = _time.perf_counter()
+    bar = None
+    if not callable(progress) and bool(progress):
         from tqdm import tqdm
-    except ImportError:
-        last = [-1.0]
 
-        def plain(s: int) -> None:
-            now = _time.monotonic()
-            if s == total or now - last[0] > 0.5:
-                last[0] = now
-                sys.stderr.write(f"\rcdflock: simulating {s}/{total} steps")
-                if s == total:
-                    sys.stderr.write("\n")
-                sys.stderr.flush()
-
-        return plain
-    bar = tqdm(total=total, desc="cdflock", unit="step", leave=False)
+        bar = tqdm(total=total, desc="cdflock", unit="step", leave=False)
+    user = progress if callable(progress) else None
 
     def update(s: int) -> None:
-        bar.update(s - bar.n)
+        if s == 1:
+            first = _time.perf_counter() - start
+            _log.info("first step took %.3g s; expected wall time about %.3g s for %d steps",
+                      first, first * total, total)
+        if bar is not None:
+            bar.update(s - bar.n)
+            if s == total:
+                bar.close()
+        if user is not None:
+            user(s, total)
         if s == total:
-            bar.close()
+            _log.info("simulated %d steps in %.3g s", total, _time.perf_counter() - start)
 
     return update
 
@@ -496,15 +507,16 @@ class _Planning:
             cost = getattr(result, "slack_cost", 0.0) or 0.0
             more = f"; horizon check added {sorted(added)}" if added else ""
             self.rec.events.append(Event(t, i, "replan", f"{reasons.get(i, 'periodic')}; "
-                                                         f"status {status}{label}{more}"))
+                                                         f"status {status}{label}{more}",
+                                         str(status)))
             if traj is None or status == "infeasible":
                 msg = rejected or str(getattr(result, "message", ""))
-                self.rec.events.append(Event(t, i, "infeasible", msg or status))
+                self.rec.events.append(Event(t, i, "infeasible", msg or status, str(status)))
             else:
                 if cost > 0.0 or status == "slack":
                     self.slack_total += float(cost)
                     self.rec.events.append(Event(t, i, "slack",
-                                                 f"slack cost {float(cost)!r}"))
+                                                 f"slack cost {float(cost)!r}", str(status)))
                 self.adopt(i, pieces, t, speed, until)
                 if self.warm:
                     self.keep_hint(i, result, safety)
@@ -766,8 +778,11 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
     Parameters
     ----------
     config : FlockConfig
-    progress : bool
-        Show a progress bar (tqdm if installed, else a line on stderr).
+    progress : bool or callable
+        ``True`` shows a tqdm progress bar on stderr; a callable is called as
+        ``progress(step, total)`` after every simulated step. Whatever it is, the size of
+        the run and, after the first step, the expected wall time are logged at ``INFO``
+        on the ``planner.flock`` logger (the library never prints).
     controller : PlanningController or ReactiveController, optional
         Default :class:`HybridPlanner` with ``config.params()``. An object with a ``plan``
         method runs the decentralised MPC loop, one with a ``control`` method is stepped
@@ -796,7 +811,7 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
                         f"{type(controller).__name__}")
     p, v = _initial_state(config)
     rec = _Recorder(config, p)
-    tick = _progress(rec.times.shape[0] - 1, progress)
+    tick = _progress(rec.times.shape[0] - 1, progress, config)
     motions, slack = runner(config, controller, rec, p, v, tick)
     energy = energy_per_boid(motions)
     metrics = compute_metrics(rec.times, rec.positions, rec.velocities, rec.neighbours,

@@ -47,16 +47,17 @@ TERMINALS: tuple[str, ...] = ("free", "centre-velocity")
 SAMPLES_PER_REPLAN: int = 4
 
 #: Default initial grid spacing in units of R (at least what keeps jittered neighbours from
-#: overlapping, at most D / 1.5).
-GRID_SPACING: float = 3.0
+#: overlapping, at most D / 1.5): 4R leaves about 2R between neighbouring discs (a 3R grid
+#: left too little room and its first plans collided, see ``docs/flock.md``).
+GRID_SPACING: float = 4.0
 #: Jitter of the initial grid, as a fraction of the spacing (uniform in each coordinate).
 GRID_JITTER: float = 0.1
 #: Mean initial speed (m/s), reduced to half of v_max when that is smaller.
 INITIAL_SPEED: float = 1.0
-#: Spread of the initial headings around the common one (radians, uniform +-).
-HEADING_SPREAD: float = 0.5
+#: Spread of the initial headings around the common one (radians, uniform +-): 60 degrees.
+HEADING_SPREAD: float = float(np.pi / 3)
 #: Spread of the initial speeds around ``INITIAL_SPEED`` (m/s, uniform +-).
-SPEED_SPREAD: float = 0.0
+SPEED_SPREAD: float = 0.5
 
 
 def _spread(name: str, value, high: float) -> float:
@@ -76,25 +77,40 @@ def _choice(name: str, value, options: tuple[str, ...]) -> str:
 class FlockConfig:
     """A validated flock scenario.
 
+    ``FlockConfig()`` is the default scenario (the same as :meth:`default`); every field can
+    be replaced by a keyword (``FlockConfig(n=50, policy="periodic")``).
+
     Parameters
     ----------
     n : int
         Number of boids, ``n >= 2``.
     k : int
         Neighbourhood size, ``1 <= k < n``.
-    R, D : float
-        Boid radius and flocking radius, ``> 0``.
+    R : float
+        Boid radius (m), ``> 0``; two boids collide when their centres come closer than 2R.
+    D : float
+        Flocking radius (m), ``> 0``: a boid keeps within D of its neighbourhood centre
+        (soft, weighted by ``alpha``).
     alpha : float
         Slack weight of the soft task constraint, ``>= 0``.
-    v_max, u_max : float or None
-        Speed and control limits (``None`` = unlimited).
+    v_max : float or None
+        Speed limit (m/s, ``None`` = unlimited).
+    u_max : float or None
+        Control (acceleration) limit (m/s^2, ``None`` = unlimited).
     horizon : float
         Planning horizon (s).
     replan_period : float
         Longest time between two plans of a boid, ``0 < replan_period <= horizon``.
     policy : {"event", "periodic"}
+        When boids replan: ``"event"`` periodically and also on a neighbourhood switch or an
+        imminent constraint violation; ``"periodic"`` only every ``replan_period``.
     order : {"sequential", "asynchronous"}
+        How simultaneous plans are resolved: colour batch by colour batch of the
+        neighbourhood graph, or every boid on its own seeded clock.
     topology : {"knn", "fixed"}
+        Neighbourhoods: the k nearest neighbours sensed at every sample, or those of t = 0
+        kept for the whole run. Safety is kept against every nearby boid in both (the
+        baselines of :mod:`planner.baselines` do so too when built by ``from_config``).
     terminal : {"free", "centre-velocity"}
         ``"free"``: Problem 1 as in the paper (free terminal state). ``"centre-velocity"``:
         every plan ends with the velocity the boid predicts for its neighbourhood centre,
@@ -135,10 +151,10 @@ class FlockConfig:
         ``heading_spread`` and ``speed_spread`` are ignored.
     """
 
-    n: int
-    k: int
-    R: float
-    D: float
+    n: int = 20
+    k: int = 6
+    R: float = 0.25
+    D: float = 1.5
     alpha: float = 10.0
     v_max: float | None = None
     u_max: float | None = None
@@ -216,15 +232,14 @@ class FlockConfig:
     def default(cls) -> FlockConfig:
         """The default scenario: a flock that starts in velocity disagreement.
 
-        20 boids, k = 6, R = 0.25, D = 1.5, 10 s, on a grid of spacing 4R (2R between
-        neighbouring discs), headings spread over +-60 degrees and speeds over 0.5 .. 1.5
-        m/s (initial polarization about 0.84); slack weight alpha = 10, event replanning
-        every 0.5 s at most over a 2 s horizon, sequential colour batches, k-NN topology.
-        Over seeds 0-19 it ends at polarization 0.95 on average without a collision
-        (docs/flock.md).
+        The same as ``FlockConfig()``: 20 boids, k = 6, R = 0.25, D = 1.5, 10 s, on a grid
+        of spacing 4R (2R between neighbouring discs), headings spread over +-60 degrees and
+        speeds over 0.5 .. 1.5 m/s (initial polarization about 0.84); slack weight alpha =
+        10, event replanning every 0.5 s at most over a 2 s horizon, sequential colour
+        batches, k-NN topology. Over seeds 0-19 it ends at polarization 0.95 on average
+        without a collision (docs/flock.md).
         """
-        return cls(n=20, k=6, R=0.25, D=1.5, heading_spread=np.pi / 3, speed_spread=0.5,
-                   grid_spacing=4.0, duration=10.0)
+        return cls()
 
     @property
     def step(self) -> float:

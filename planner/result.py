@@ -56,12 +56,19 @@ class Event:
     detail : str
         A short human-readable note (the reason of a replan, the entering and leaving
         boids of a switch, the slack cost, ...).
+    status : str
+        The status of the plan the event is about (``"optimal"``, ``"slack"``,
+        ``"partial"``, ``"infeasible"``, ... for ``"replan"``, ``"slack"`` and
+        ``"infeasible"`` events), or ``""`` when the event is not about a plan (a
+        ``"switch"``). Machine-readable: ``[e for e in result.events if e.status ==
+        "partial"]``.
     """
 
     time: float
     boid: int
     kind: str
     detail: str = ""
+    status: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", finite_scalar("time", self.time))
@@ -72,14 +79,20 @@ class Event:
             raise TypeError(f"kind must be a non-empty string, got {self.kind!r}")
         if not isinstance(self.detail, str):
             raise TypeError(f"detail must be a string, got {self.detail!r}")
+        if not isinstance(self.status, str):
+            raise TypeError(f"status must be a string, got {self.status!r}")
 
     def to_dict(self) -> dict:
-        return {"time": self.time, "boid": self.boid, "kind": self.kind, "detail": self.detail}
+        """The event as a JSON-friendly dict (the keys are the field names)."""
+        return {"time": self.time, "boid": self.boid, "kind": self.kind, "detail": self.detail,
+                "status": self.status}
 
     @classmethod
     def from_dict(cls, data: dict) -> Event:
+        """The event of :meth:`to_dict`; ``detail`` and ``status`` may be missing (older
+        files have no ``status``) and are then ``""``."""
         return cls(float(data["time"]), int(data["boid"]), str(data["kind"]),
-                   str(data.get("detail", "")))
+                   str(data.get("detail", "")), str(data.get("status", "")))
 
 
 def _readonly(arr, dtype=float) -> np.ndarray:

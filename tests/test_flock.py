@@ -53,8 +53,13 @@ class FailingPlanner:
         return StubPlan(None, status="infeasible", message="no feasible arc sequence")
 
 
+#: The initial spreads and grid these tests were written for (not the default scenario's).
+SPREAD = dict(heading_spread=0.5, speed_spread=0.0, grid_spacing=3.0)
+
+
 def small(**kw) -> FlockConfig:
-    base = dict(n=6, k=2, R=0.2, D=1.5, horizon=1.0, replan_period=0.5, duration=1.5)
+    base = dict(n=6, k=2, R=0.2, D=1.5, horizon=1.0, replan_period=0.5, duration=1.5,
+                **SPREAD)
     base.update(kw)
     return FlockConfig(**base)
 
@@ -124,7 +129,7 @@ def test_coast_planner_moves_exactly_in_straight_lines():
     planner = CoastPlanner()
     res = simulate(cfg, controller=planner)
     assert isinstance(res, FlockResult)
-    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0)
+    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0, **SPREAD)
     t = res.times
     np.testing.assert_allclose(res.positions, p0[None] + t[:, None, None] * v0[None],
                                atol=1e-12)
@@ -148,7 +153,7 @@ def test_coast_planner_moves_exactly_in_straight_lines():
 def test_centre_prediction_is_the_mean_of_the_neighbours_plans():
     planner = CoastPlanner()
     res = simulate(small(policy="periodic"), controller=planner)
-    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0)
+    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0, **SPREAD)
     first = planner.calls[:6]  # the initial round: everyone's latest plan is its coast
     nb = res.neighbours[0]
     for call in first:
@@ -243,7 +248,7 @@ def test_violation_trigger_fires_on_new_information():
 def test_infeasible_plans_keep_the_previous_plan():
     res = simulate(small(duration=1.0), controller=FailingPlanner())
     assert len(res.events_of("infeasible")) == len(res.events_of("replan")) > 0
-    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0)
+    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0, **SPREAD)
     np.testing.assert_allclose(res.positions[-1], p0 + 1.0 * v0, atol=1e-12)
 
 
@@ -282,7 +287,7 @@ def test_zero_controller_is_a_coast():
             return np.zeros_like(positions)
 
     res = simulate(small(duration=1.0), controller=Zero())
-    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0)
+    p0, v0 = initial_flock(6, 0.2, 1.5, seed=0, **SPREAD)
     np.testing.assert_allclose(res.positions[-1], p0 + v0, atol=1e-12)
     assert res.metrics["energy_total"] == 0.0
 
@@ -294,12 +299,10 @@ def test_rejects_unknown_controller_and_config():
         simulate({"n": 3})
 
 
-def test_progress_line_on_stderr(capsys, monkeypatch):
-    import sys
-
-    monkeypatch.setitem(sys.modules, "tqdm", None)
+def test_progress_bar_on_stderr(capsys):
     simulate(small(duration=0.5), controller=CoastPlanner(), progress=True)
-    assert "cdflock" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "cdflock" in err and "0/4" in err and "step" in err
 
 
 def test_default_controller_is_the_hybrid_planner():

@@ -1,0 +1,43 @@
+"""One set of defaults: ``FlockConfig()`` is the default scenario, and the seeded initial
+flock defaults to the same spreads and grid."""
+
+import dataclasses
+import inspect
+
+import numpy as np
+
+from planner.flock_config import FlockConfig, initial_flock
+
+
+def test_dataclass_defaults_are_the_default_scenario_field_by_field():
+    plain, named = FlockConfig(), FlockConfig.default()
+    for field in dataclasses.fields(FlockConfig):
+        assert getattr(plain, field.name) == getattr(named, field.name), field.name
+    assert plain == named
+
+
+def test_the_default_scenario_is_the_documented_one():
+    cfg = FlockConfig()
+    assert (cfg.n, cfg.k, cfg.R, cfg.D, cfg.duration) == (20, 6, 0.25, 1.5, 10.0)
+    assert cfg.grid_spacing == 4.0  # 4R: the 3R grid's first plans collided (docs/flock.md)
+    assert cfg.heading_spread == np.pi / 3 and cfg.speed_spread == 0.5
+
+
+def test_initial_flock_defaults_agree_with_the_config():
+    sig = inspect.signature(initial_flock).parameters
+    cfg = FlockConfig()
+    for name in ("heading_spread", "speed_spread", "grid_spacing", "seed"):
+        assert sig[name].default == getattr(cfg, name), name
+    # so the default scenario's start is initial_flock with only n, R, D
+    from planner import simulate
+
+    res = simulate(dataclasses.replace(cfg, n=4, k=2, duration=0.25),
+                   controller=_Still())
+    p, v = initial_flock(4, cfg.R, cfg.D)
+    np.testing.assert_array_equal(res.positions[0], p)
+    np.testing.assert_array_equal(res.velocities[0], v)
+
+
+class _Still:
+    def control(self, positions, velocities, neighbours):
+        return np.zeros_like(positions)
