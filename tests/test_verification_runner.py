@@ -50,7 +50,8 @@ def test_report_files(tmp_path):
 
 
 def test_main_runs_selected_claims_and_exits_zero(tmp_path):
-    status = main(["--profile", "ci", "--out", str(tmp_path), "--claim", "Theorem 2 (proof"])
+    status = main(["--profile", "ci", "--out", str(tmp_path), "--claim", "theorem 2 (proof",
+                   "--claim-prefix"])
     assert status == 0
     doc = json.loads((tmp_path / "report.json").read_text())
     assert [c["claim"] for c in doc["claims"]] == ["Theorem 2 (proof step)"]

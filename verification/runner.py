@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import difflib
 import json
+import logging
 import math
 import pathlib
 import time
@@ -35,9 +37,12 @@ from .claim import COUNTEREXAMPLE, FAIL, HOLDS, INCONCLUSIVE, UNDECIDED, Claim
 from .profiles import Profile, get_profile
 from .tolerances import UNDECIDED_LIMIT
 
-__all__ = ["ERROR", "ClaimResult", "run_claim", "run", "to_jsonable", "write_report", "main"]
+__all__ = ["ERROR", "ClaimResult", "run_claim", "run", "select_claims", "to_jsonable",
+           "write_report", "build_parser", "main"]
 
 ERROR = "error"
+
+_log = logging.getLogger(__name__)
 
 #: How many reasons for undecided examples a result keeps (the first ones met).
 _MAX_NOTES = 5
@@ -180,15 +185,55 @@ def run_claim(claim: Claim, profile: str | Profile = "ci", *, rng_seed: int | No
 
 
 def run(claims: Sequence[Claim], profile: str | Profile = "ci", *,
-        rng_seed: int | None = None, log=None) -> list[ClaimResult]:
-    """Run ``claims`` one after another; ``log(result)`` is called after each."""
+        rng_seed: int | None = None, log=None,
+        max_examples: int | None = None) -> list[ClaimResult]:
+    """Run ``claims`` one after another; ``log(result)`` is called after each.
+
+    ``max_examples``, when given, replaces the profile's number of searched examples for
+    every claim (see :func:`run_claim`).
+    """
     out = []
     for claim in claims:
-        res = run_claim(claim, profile, rng_seed=rng_seed)
+        res = run_claim(claim, profile, rng_seed=rng_seed, max_examples=max_examples)
+        _log.debug("%s: %s, %d examples, %.1f s", res.claim, res.verdict, res.examples,
+                   res.seconds)
         out.append(res)
         if log is not None:
             log(res)
     return out
+
+
+def select_claims(claims: Sequence[Claim], names: Sequence[str], *,
+                  prefix: bool = False) -> list[Claim]:
+    """The claims named in ``names``, in the order of ``claims``.
+
+    Names match case-insensitively (surrounding blanks ignored): exactly, or as the start
+    of a claim's name when ``prefix`` is true.
+
+    Raises
+    ------
+    ValueError
+        When a name matches no claim; the message lists the closest claim names.
+    """
+    def key(text: str) -> str:
+        return " ".join(str(text).split()).casefold()
+
+    picked: set[str] = set()
+    for name in names:
+        want = key(name)
+        hits = [c.name for c in claims
+                if (key(c.name).startswith(want) if prefix else key(c.name) == want)]
+        if not hits:
+            by_key = {key(c.name): c.name for c in claims}
+            close = difflib.get_close_matches(want, list(by_key), n=5, cutoff=0.5)
+            close += [k for k in by_key if k.startswith(want) and k not in close]
+            hint = (f"; close names: {', '.join(repr(by_key[k]) for k in close[:5])}"
+                    if close else "")
+            how = "starts" if prefix else "is"
+            raise ValueError(f"no claim {how} {name!r} (case-insensitive){hint}; "
+                             f"--list shows them all")
+        picked.update(hits)
+    return [c for c in claims if c.name in picked]
 
 
 def _md_cell(text: str) -> str:
@@ -222,31 +267,62 @@ def write_report(results: Sequence[ClaimResult], out_dir, *, profile: str,
     return js, md
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def build_parser(prog: str = "python -m verification") -> argparse.ArgumentParser:
+    """The parser of ``python -m verification`` / ``cdflock verify``."""
+    parser = argparse.ArgumentParser(prog=prog,
+                                     description="Check the paper's claims and write a report.")
+    parser.add_argument("--profile", default="ci", choices=["ci", "thorough"],
+                        help="search effort: ci (fast, the default) or thorough")
+    parser.add_argument("--out", default="verification-report", help="output directory")
+    parser.add_argument("--claim", action="append", default=None, metavar="NAME",
+                        help="run only the claim of this name, any case (repeatable; "
+                        "--list shows the names)")
+    parser.add_argument("--claim-prefix", "--prefix", dest="prefix", action="store_true",
+                        help="--claim NAME also runs every claim whose name starts with NAME")
+    parser.add_argument("--max-examples", type=_positive_int, default=None, metavar="N",
+                        help="search N examples per claim instead of the profile's number")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the search")
+    parser.add_argument("--list", action="store_true", help="list the claims and exit")
+    noise = parser.add_mutually_exclusive_group()
+    noise.add_argument("--quiet", action="store_true", help="log warnings only")
+    noise.add_argument("--verbose", action="store_true", help="debug log on stderr")
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m verification --profile ci|thorough --out DIR [--claim NAME ...]``.
 
-    Returns 0 when every check ran (whatever the verdicts), 1 when a check crashed.
+    ``--claim`` matches a claim's name case-insensitively and exactly (``--claim-prefix``:
+    as a prefix); ``--max-examples N`` overrides the profile's number of examples. Returns
+    0 when every check ran (whatever the verdicts), 1 when a check crashed.
     """
     from .claims import ALL_CLAIMS
 
-    parser = argparse.ArgumentParser(prog="python -m verification",
-                                     description="Check the paper's claims and write a report.")
-    parser.add_argument("--profile", default="ci", choices=["ci", "thorough"])
-    parser.add_argument("--out", default="verification-report", help="output directory")
-    parser.add_argument("--claim", action="append", default=None,
-                        help="run only the claims whose name starts with this (repeatable)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the search")
-    parser.add_argument("--list", action="store_true", help="list the claims and exit")
+    parser = build_parser()
     args = parser.parse_args(None if argv is None else list(argv))
+    level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(name)s: %(message)s")
+    logging.getLogger("verification").setLevel(level)
     claims = list(ALL_CLAIMS)
     if args.list:
         for c in claims:
             print(f"{c.name}: recorded {c.verdict}")
         return 0
     if args.claim:
-        claims = [c for c in claims if any(c.name.startswith(p) for p in args.claim)]
-        if not claims:
-            parser.error(f"no claim matches {args.claim!r}")
+        try:
+            claims = select_claims(claims, args.claim, prefix=args.prefix)
+        except ValueError as exc:
+            parser.error(str(exc))
     t0 = time.perf_counter()
 
     def log(r: ClaimResult) -> None:
@@ -254,7 +330,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{r.claim:<34} {r.verdict:<15} {r.examples:>5} examples {r.seconds:7.1f} s{flag}",
               flush=True)
 
-    results = run(claims, args.profile, rng_seed=args.seed, log=log)
+    results = run(claims, args.profile, rng_seed=args.seed, log=log,
+                  max_examples=args.max_examples)
     seconds = time.perf_counter() - t0
     js, md = write_report(results, args.out, profile=args.profile, seconds=seconds)
     print(f"wrote {js} and {md}")
