@@ -265,7 +265,8 @@ def test_crowded_boid_passes_neighbours_on_the_cheap_side():
     assert out.energy >= 0.98 * orc.energy
 
 
-# FlockConfig(n=8, k=4, R=0.25, D=1.5, topology="fixed", seed=1): boid 5 at t = 6 s, just
+# FlockConfig(n=8, k=4, R=0.25, D=1.5, topology="fixed", heading_spread=0.5,
+# speed_spread=0.0, grid_spacing=3.0, seed=1): boid 5 at t = 6 s, just
 # inside its circle (g = -0.004) with neighbours 0 and 3 closing in from both sides; they
 # wedge it outside the circle by the end of the horizon, so no recovery time is feasible.
 # The slack planner fell back to the plan that keeps only safety (a coast, g growing to
