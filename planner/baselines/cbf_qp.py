@@ -31,8 +31,10 @@ knows its neighbours' positions and velocities and assumes that they keep their 
 velocity (zero acceleration) -- the standard reactive assumption. Writing
 ``s_j = p_j - p_i``, ``w_j = v_j - v_i`` (so ``s_j'' = -u_i``):
 
-* safety, hard, for every neighbour ``j``: ``h_ij = |s_j|^2 - rho^2`` with
-  ``rho = 2R + margin``, ``h' = 2 s.w``, ``h'' = 2|w|^2 - 2 s.u_i``, so (ECBF) reads
+* safety, hard, for every neighbour ``j`` (and, with ``safety="sensed"``, every other boid
+  within :meth:`CBFQP.sensing_radius`, see :mod:`planner.baselines._base`):
+  ``h_ij = |s_j|^2 - rho^2`` with ``rho = 2R + margin``, ``h' = 2 s.w``,
+  ``h'' = 2|w|^2 - 2 s.u_i``, so (ECBF) reads
 
       2 s_j . u_i <= 2|w_j|^2 + 4 lam s_j.w_j + lam^2 h_ij;
 
@@ -116,8 +118,9 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
 class CBFConstraints:
     """The half-spaces of every boid's QP: ``A u + slack_coef * delta <= b``.
 
-    Row order: ``k`` safety rows (neighbour order), the aggregation row, then the speed row
-    (if ``v_max``), then the control rows (if ``u_max``).
+    Row order: ``k`` safety rows (neighbour order; with ``safety="sensed"`` followed by
+    the sensed boids' rows, padded with ``0 <= 1``), the aggregation row, then the speed
+    row (if ``v_max``), then the control rows (if ``u_max``).
 
     Attributes
     ----------
@@ -267,6 +270,17 @@ class CBFQP(BaselineController):
         if self.reciprocal:
             mutual = np.any(nb[nb] == np.arange(N)[:, None, None], axis=-1)   # i in N_j
             bs = np.where(mutual, 0.5 * bs, bs)
+        extra = self._extra(p, v, nb)
+        if extra is not None:  # sensed boids: safety rows of their own (padding: 0 <= 1)
+            idx, valid = extra
+            se = p[idx] - p[:, None, :]
+            we = v[idx] - v[:, None, :]
+            he = np.einsum("nkd,nkd->nk", se, se) - rho * rho
+            be = 2.0 * np.einsum("nkd,nkd->nk", we, we) \
+                + 4.0 * lam * np.einsum("nkd,nkd->nk", se, we) + lam * lam * he
+            s = np.concatenate([s, np.where(valid[..., None], se, 0.0)], axis=1)
+            bs = np.concatenate([bs, np.where(valid, be, 1.0)], axis=1)
+            k += idx.shape[1]
         e = p - p[nb].mean(axis=1)
         de = v - v[nb].mean(axis=1)
         ha = self.D * self.D - np.einsum("nd,nd->n", e, e)
@@ -289,6 +303,19 @@ class CBFQP(BaselineController):
         slack = np.zeros(b.shape)
         slack[:, k] = -1.0
         return A, slack, b, tuple(kinds)
+
+    def sensing_radius(self, positions: np.ndarray, velocities: np.ndarray) -> float:
+        """Where a safety row can first demand braking at the current speeds.
+
+        A boid ``j`` closing head-on at the relative speed ``w = 2 max_i |v_i|`` has a
+        non-positive right-hand side ``2 w^2 - 4 lam |s| w + lam^2 (|s|^2 - rho^2)`` of its
+        safety row only for ``|s| <= (2 w + sqrt(2 w^2 + lam^2 rho^2)) / lam``; every boid
+        within that distance gets a row.
+        """
+        lam = self.safety_gain
+        rho = 2.0 * self.R + self.margin
+        w = 2.0 * float(np.max(np.linalg.norm(velocities, axis=-1), initial=0.0))
+        return float((2.0 * w + np.sqrt(2.0 * w * w + lam * lam * rho * rho)) / lam)
 
     def constraints(self, positions, velocities, neighbours) -> CBFConstraints:
         """The half-spaces every boid's QP is given (see :class:`CBFConstraints`).

@@ -36,6 +36,10 @@ Departures from the paper, on purpose
   ``phi_alpha = 0``): the interaction set is ``kNN_i`` intersected with the ``r``-ball, a
   restriction of the proximity net. It is not symmetric, so the collective potential of the
   paper is not a Lyapunov function of the closed loop here.
+* Safety set. With ``safety="sensed"`` (the default of ``from_config`` under a fixed
+  topology, see :mod:`planner.baselines._base`) every other boid closer than ``d`` adds the
+  repulsive part ``min(phi_alpha, 0) n_ij`` of its gradient term (not its attraction, and
+  no consensus term): a boid outside the frozen neighbourhood is pushed off, not joined.
 * Scales. The desired distance is tied to the safety distance: ``d = 2R * spacing_factor``
   and ``r = kappa * d`` (the paper's simulations use ``kappa = 1.2``).
 """
@@ -186,4 +190,16 @@ class OlfatiSaber(BaselineController):
         adj = bump(zs / r_alpha, self.h)
         u_grad = np.einsum("nk,nkd->nd", grad, n_ij)
         u_cons = np.einsum("nk,nkd->nd", adj, v[nb] - v[:, None, :])
+        extra = self._extra(p, v, nb)
+        if extra is not None:  # sensed boids: only the repulsive part of the gradient term
+            idx, valid = extra
+            ze = p[idx] - p[:, None, :]
+            rep = np.minimum(phi_alpha(sigma_norm(ze, self.eps), r_alpha, self.d_alpha,
+                                       self.h, self.a, self.b), 0.0)
+            rep = np.where(valid, rep, 0.0)
+            u_grad = u_grad + np.einsum("nk,nkd->nd", rep, sigma_grad(ze, self.eps))
         return self.c1 * u_grad + self.c2 * u_cons
+
+    def sensing_radius(self, positions: np.ndarray, velocities: np.ndarray) -> float:
+        """``d``: the gradient term repels only below the desired distance."""
+        return float(self.d)

@@ -24,7 +24,10 @@ get a bounded push along a fixed axis). The three accelerations are combined by 
 their magnitudes are granted in precedence order from the budget ``u_max`` until it is
 spent, the last one being trimmed. Without ``u_max`` the combination is the plain sum.
 
-Reynolds' rules promise no safety: ``|s_ij| >= 2R`` is not guaranteed.
+Reynolds' rules promise no safety: ``|s_ij| >= 2R`` is not guaranteed. With
+``safety="sensed"`` (the default of ``from_config`` under a fixed topology, see
+:mod:`planner.baselines._base`) the separation sum also runs over every other boid within
+``r_sep``, the rule's own range; alignment and cohesion keep the given neighbours.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ import numpy as np
 from planner.baselines._base import BaselineController
 from primitives._validate import nonnegative_scalar, positive_scalar
 
-__all__ = ["SEPARATION_FLOOR", "Reynolds", "reynolds_terms"]
+__all__ = ["SEPARATION_FLOOR", "Reynolds", "reynolds_terms", "separation_term"]
 
 #: Distances below ``SEPARATION_FLOOR * R`` are raised to it in the separation term.
 SEPARATION_FLOOR: float = 1e-3
@@ -62,22 +65,48 @@ def reynolds_terms(p: np.ndarray, v: np.ndarray, nb: np.ndarray, separation_radi
     sep, ali, coh : ndarray, shape (N, d)
         ``sum (r_sep/d - 1)_+ (-s/d)``, ``mean v_j - v_i`` and ``mean p_j - p_i``.
     """
-    s = p[nb] - p[:, None, :]
+    sep = separation_term(p, nb, separation_radius, floor)
+    ali = v[nb].mean(axis=1) - v
+    coh = p[nb].mean(axis=1) - p
+    return sep, ali, coh
+
+
+def separation_term(p: np.ndarray, idx: np.ndarray, separation_radius: float, floor: float,
+                    *, valid: np.ndarray | None = None) -> np.ndarray:
+    """Unweighted separation ``sum_j (r_sep / d_ij - 1)_+ (-s_ij / d_ij)`` over ``idx``.
+
+    Parameters
+    ----------
+    p : ndarray, shape (N, d)
+        Positions.
+    idx : ndarray of int, shape (N, m)
+        The boids each boid separates from.
+    separation_radius, floor : float
+        ``r_sep`` and the smallest distance used.
+    valid : ndarray of bool, shape (N, m), optional
+        Entries of ``idx`` that count (padding is ignored); default all.
+
+    Returns
+    -------
+    ndarray, shape (N, d)
+    """
+    s = p[idx] - p[:, None, :]
     dist = np.linalg.norm(s, axis=-1)
     eff = np.maximum(dist, floor)
     unit = np.zeros_like(s)
     np.divide(s, dist[..., None], out=unit, where=dist[..., None] > 0)
     coincident = dist == 0
+    if valid is not None:
+        coincident &= valid
     if coincident.any():
         # a fixed axis, opposite for the two members of a pair (by index order)
-        sign = np.where(nb > np.arange(p.shape[0])[:, None], 1.0, -1.0)
+        sign = np.where(idx > np.arange(p.shape[0])[:, None], 1.0, -1.0)
         unit[coincident] = 0.0
         unit[..., 0] = np.where(coincident, sign, unit[..., 0])
     weight = np.clip(separation_radius / eff - 1.0, 0.0, None)
-    sep = -np.einsum("nk,nkd->nd", weight, unit)
-    ali = v[nb].mean(axis=1) - v
-    coh = p[nb].mean(axis=1) - p
-    return sep, ali, coh
+    if valid is not None:
+        weight = np.where(valid, weight, 0.0)
+    return -np.einsum("nk,nkd->nd", weight, unit)
 
 
 def _prioritised(terms: list[np.ndarray], budget: float | None) -> np.ndarray:
@@ -144,8 +173,18 @@ class Reynolds(BaselineController):
                              f"got separation_radius={r_sep!r}")
         self._set("separation_radius", r_sep)
 
+    def sensing_radius(self, positions: np.ndarray, velocities: np.ndarray) -> float:
+        """``r_sep``: beyond it the separation rule does not act."""
+        return float(self.separation_radius)
+
     def _control(self, p: np.ndarray, v: np.ndarray, nb: np.ndarray) -> np.ndarray:
         sep, ali, coh = reynolds_terms(p, v, nb, self.separation_radius,
                                        SEPARATION_FLOOR * self.R)
+        extra = self._extra(p, v, nb)
+        if extra is not None:
+            idx, valid = extra
+            more = separation_term(p, idx, self.separation_radius, SEPARATION_FLOOR * self.R,
+                                   valid=valid)
+            sep = sep + more
         terms = [self.w_separation * sep, self.w_alignment * ali, self.w_cohesion * coh]
         return _prioritised(terms, self.u_max)
