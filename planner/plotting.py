@@ -15,6 +15,15 @@ Figures
   g_i and cumulative energy over time;
 * :func:`animate` -- an animated GIF of the flock (PillowWriter), at most
   :data:`MAX_FRAMES` frames at a small dpi.
+
+3-D flocks
+----------
+The simulation runs in 2-D and 3-D alike. A 3-D result's trajectories and animation are
+drawn as their orthogonal projection onto the x-y plane (a ball of radius R projects onto a
+disc of radius R, so the discs stay to scale; two discs that overlap in the projection need
+not be a collision), and the titles say so; the time series use the 3-D distances, g_i and
+energies unchanged. The data twins return the projected arrays and ``projection`` (``None``
+for a 2-D result, ``"x-y"`` for a 3-D one).
 """
 
 from __future__ import annotations
@@ -72,10 +81,20 @@ def _figure(figsize):
 def _check_result(result) -> FlockResult:
     if not isinstance(result, FlockResult):
         raise TypeError(f"result must be a FlockResult, got {type(result).__name__}")
-    if result.positions.shape[2] != 2:
-        raise ValueError(f"plots are planar: result positions must have last axis 2, got "
-                         f"shape {result.positions.shape}")
+    if result.positions.shape[2] not in (2, 3):
+        raise ValueError(f"plots need 2-D or 3-D positions: result positions must have last "
+                         f"axis 2 or 3, got shape {result.positions.shape}")
     return result
+
+
+def _projection(result: FlockResult) -> str | None:
+    """``None`` for a planar result, ``"x-y"`` when its 3-D positions are projected."""
+    return None if result.positions.shape[2] == 2 else "x-y"
+
+
+def _planar(arr: np.ndarray) -> np.ndarray:
+    """Positions ``(..., d)`` projected onto the x-y plane, ``(..., 2)``."""
+    return np.asarray(arr)[..., :2]
 
 
 def _param(result: FlockResult, name: str, value) -> float:
@@ -124,7 +143,8 @@ def trajectories_data(result: FlockResult, *, instants=None, count: int = 3,
         ``paths`` (T, N, 2) sampled positions; ``instants`` (I,) sample indices;
         ``times`` (I,); ``centres`` (I, N, 2) disc centres; ``radius`` float;
         ``links`` list of I arrays of shape (L_i, 2, 2), the segments from every boid to
-        each of its neighbours (each undirected link once).
+        each of its neighbours (each undirected link once); ``projection`` ``None``, or
+        ``"x-y"`` when a 3-D result was projected onto the x-y plane (see the module notes).
     """
     res = _check_result(result)
     radius = _param(res, "R", R)
@@ -135,10 +155,11 @@ def trajectories_data(result: FlockResult, *, instants=None, count: int = 3,
         i = np.repeat(np.arange(res.n), nb.shape[1])
         j = nb.ravel()
         pairs = np.unique(np.sort(np.stack([i, j], axis=1), axis=1), axis=0)
-        pos = res.positions[s]
+        pos = _planar(res.positions[s])
         links.append(np.stack([pos[pairs[:, 0]], pos[pairs[:, 1]]], axis=1))
-    return {"paths": np.asarray(res.positions), "instants": idx, "times": res.times[idx],
-            "centres": res.positions[idx], "radius": radius, "links": links}
+    return {"paths": _planar(res.positions), "instants": idx, "times": res.times[idx],
+            "centres": _planar(res.positions[idx]), "radius": radius, "links": links,
+            "projection": _projection(res)}
 
 
 def plot_trajectories(result: FlockResult, path=None, *, instants=None, count: int = 3,
@@ -186,7 +207,9 @@ def plot_trajectories(result: FlockResult, path=None, *, instants=None, count: i
     ax.set_ylabel("y")
     ax.legend(handles=handles, fontsize=7, loc="best")
     times = ", ".join(f"{t:.3g}" for t in data["times"])
-    ax.set_title(f"flock paths; discs (radius R) and k-NN links at t = {times}", fontsize=9)
+    where = "" if data["projection"] is None else " (3-D flock projected onto x-y)"
+    ax.set_title(f"flock paths{where}; discs (radius R) and k-NN links at t = {times}",
+                 fontsize=9)
     if path is not None:
         fig.savefig(path, dpi=dpi)
     return fig
@@ -277,7 +300,8 @@ def animation_data(result: FlockResult, *, max_frames: int = MAX_FRAMES,
     dict with
         ``frames`` (F,) sample indices, F <= ``max_frames``, first and last included;
         ``times`` (F,); ``positions`` (F, N, 2); ``radius``; ``limits`` ((x0, x1), (y0, y1))
-        a fixed view holding every disc of every frame.
+        a fixed view holding every disc of every frame; ``projection`` as in
+        :func:`trajectories_data` (3-D positions are projected onto the x-y plane).
     """
     res = _check_result(result)
     radius = _param(res, "R", R)
@@ -286,11 +310,12 @@ def animation_data(result: FlockResult, *, max_frames: int = MAX_FRAMES,
         raise ValueError(f"max_frames must be a positive integer, got {max_frames!r}")
     T = res.times.shape[0]
     frames = np.unique(np.linspace(0, T - 1, min(int(max_frames), T)).round().astype(int))
-    pos = res.positions[frames]
+    pos = _planar(res.positions[frames])
     lo = pos.min(axis=(0, 1)) - 2 * radius
     hi = pos.max(axis=(0, 1)) + 2 * radius
     return {"frames": frames, "times": res.times[frames], "positions": pos, "radius": radius,
-            "limits": ((float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1])))}
+            "limits": ((float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))),
+            "projection": _projection(res)}
 
 
 def animate(result: FlockResult, path, *, max_frames: int = MAX_FRAMES, dpi: int = GIF_DPI,
@@ -330,10 +355,11 @@ def animate(result: FlockResult, path, *, max_frames: int = MAX_FRAMES, dpi: int
                              edgecolor="k", linewidth=0.3)
     ax.add_collection(coll)
     title = ax.set_title("", fontsize=8)
+    where = "" if data["projection"] is None else " (x-y projection)"
 
     def draw(q: int):
         coll.set_offsets(pos[q])
-        title.set_text(f"t = {data['times'][q]:.2f}")
+        title.set_text(f"t = {data['times'][q]:.2f}" + where)
         return coll, title
 
     out = pathlib.Path(path)
