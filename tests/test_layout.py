@@ -72,3 +72,21 @@ def test_every_package_ships_py_typed(pkg):
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert "py.typed" in data["package-data"][pkg]
     assert f"{pkg}*" in data["packages"]["find"]["include"]
+
+
+#: The command-line entry points: the only library modules that write to the terminal.
+CLI_MODULES = {"planner/cli.py", "verification/runner.py", "verification/__main__.py"}
+
+
+@pytest.mark.parametrize(("pkg", "path"), list(_modules()), ids=lambda x: str(x))
+def test_the_library_logs_instead_of_printing(pkg, path):
+    rel = path.relative_to(ROOT).as_posix()
+    if rel in CLI_MODULES:
+        return
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            assert node.func.id != "print", f"{rel}:{node.lineno} prints; use logging"
+        if isinstance(node, ast.Attribute) and node.attr in {"stdout", "stderr"}:
+            base = node.value
+            assert not (isinstance(base, ast.Name) and base.id == "sys"), (
+                f"{rel}:{node.lineno} writes to sys.{node.attr}; use logging")
