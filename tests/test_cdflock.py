@@ -30,3 +30,22 @@ def test_a_flock_through_cdflock():
 def test_py_typed_marks_every_package():
     for pkg in ("cdflock", "primitives", "planner", "verification"):
         assert (ROOT / pkg / "py.typed").is_file(), pkg
+
+
+def _pyproject() -> dict:
+    import tomllib
+
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+
+
+def test_notebook_tools_are_in_the_docs_extra_that_dev_installs():
+    project = _pyproject()
+    docs = {r.split(">")[0].split("=")[0].split("[")[0] for r in
+            project["optional-dependencies"]["docs"]}
+    assert {"jupytext", "nbclient", "nbformat", "ipykernel", "nbconvert"} <= docs
+    assert "cdflock[docs]" in project["optional-dependencies"]["dev"]
+    assert "jupytext --to ipynb --execute docs/derivations.md" in (ROOT / "README.md").read_text()
+
+
+def test_tqdm_is_a_base_dependency():
+    assert any(r.startswith("tqdm") for r in _pyproject()["dependencies"])
