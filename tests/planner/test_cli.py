@@ -25,6 +25,19 @@ from planner.cli import (
 )
 from planner.flock_config import ORDERS, POLICIES, TERMINALS, TOPOLOGIES
 
+
+@pytest.fixture(autouse=True)
+def _restore_logging():
+    """The commands configure logging; leave it as it was for the other tests."""
+    saved = {name: (logging.getLogger(name).level, list(logging.getLogger(name).handlers))
+             for name in ("primitives", "planner", "verification", "cdflock")}
+    yield
+    for name, (level, handlers) in saved.items():
+        logger = logging.getLogger(name)
+        logger.setLevel(level)
+        logger.handlers[:] = handlers
+
+
 SMALL = ["--n", "4", "--k", "2", "--duration", "0.5", "--horizon", "1.0"]
 
 

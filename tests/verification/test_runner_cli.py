@@ -8,6 +8,20 @@ from verification.claims import ALL_CLAIMS
 from verification.runner import main, select_claims
 
 
+@pytest.fixture(autouse=True)
+def _restore_logging():
+    """The commands configure logging; leave it as it was for the other tests."""
+    import logging
+
+    saved = {name: (logging.getLogger(name).level, list(logging.getLogger(name).handlers))
+             for name in ("verification",)}
+    yield
+    for name, (level, handlers) in saved.items():
+        logger = logging.getLogger(name)
+        logger.setLevel(level)
+        logger.handlers[:] = handlers
+
+
 def test_claim_names_match_exactly_in_any_case():
     picked = select_claims(ALL_CLAIMS, ["theorem 1"])
     assert [c.name for c in picked] == ["Theorem 1"]  # not "Theorem 1 (symbolic reduction)"
