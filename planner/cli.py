@@ -300,6 +300,10 @@ def config_from_args(args: argparse.Namespace):
         p, v = read_initial(path)
         changes.setdefault("n", p.shape[0])
         changes["initial"] = (p, v)
+        k = changes.get("k", FlockConfig().k)
+        if "k" not in changes and k >= changes["n"]:
+            raise ValueError(f"initial file {str(path)!r} holds {p.shape[0]} boids, no more "
+                             f"than the default k = {k}: give --k below {p.shape[0]}")
     return FlockConfig(**changes)
 
 

@@ -142,6 +142,10 @@ def test_initial_that_disagrees_with_n_is_a_parser_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         simulate_main(["--initial", str(path), "--n", "4", "--k", "2"])
     assert "initial positions must have shape (4, d)" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        simulate_main(["--initial", str(path)])
+    assert "holds 3 boids, no more than the default k = 6: give --k below 3" in \
+        capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("name", "cls"), [("planner", "HybridPlanner"),
