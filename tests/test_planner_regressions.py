@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from planner import Params, plan
+from planner.plan_tolerances import SAFETY_ATOL
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import FEASIBILITY_ATOL
 from primitives.trajectory import Trajectory
 from verification import exact, oracle
 from verification.claims._captured import PACKED_BOID
-from verification.tolerances import SAFETY_ATOL
 
 
 def _trajectory(arcs) -> Trajectory:

@@ -1,7 +1,8 @@
 """Named tolerances of the verification package.
 
 Every comparison a claim makes between floating-point quantities uses one of these
-constants (or one from :mod:`primitives.tolerances`), so the report can say exactly what
+constants (or one from :mod:`primitives.tolerances`, or the planner's own safety and limit
+tolerances in :mod:`planner.plan_tolerances`), so the report can say exactly what
 "equal", "continuous", "active" and "consensus" mean numerically.
 """
 
@@ -11,7 +12,6 @@ __all__ = [
     "JUMP_ATOL",
     "JUMP_RTOL",
     "ACTIVE_ATOL",
-    "SAFETY_ATOL",
     "CONTROL_JUMP_ATOL",
     "CONTROL_JUMP_RTOL",
     "SHAPELY_ATOL",
@@ -33,9 +33,6 @@ JUMP_RTOL: float = 1e-12
 
 #: ``|g| <= ACTIVE_ATOL`` (in m^2) means "on the constraint boundary" (the constraint is active).
 ACTIVE_ATOL: float = 1e-9
-
-#: A squared distance may fall below ``4 R^2`` by this much (m^2) before safety counts as violated.
-SAFETY_ATOL: float = 1e-7
 
 #: A control jump ``|u(t+) - u(t-)|`` above ``CONTROL_JUMP_ATOL + CONTROL_JUMP_RTOL * max|u|``
 #: (m/s^2) at a junction is a discontinuity.

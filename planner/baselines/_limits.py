@@ -1,5 +1,8 @@
 """Norm limits shared by the baseline controllers and the flock step, and their tolerances.
 
+The relative slack accepted when a state is checked against a norm limit is the planner's
+:data:`planner.plan_tolerances.LIMIT_RTOL`.
+
 Every baseline controller ends with :func:`clip_controls` (``|u_i| <= u_max``) and the
 zero-order-hold step (:mod:`planner.baselines.stepping`) uses :func:`clip_velocities`
 (``|v_i| <= v_max``), so the three methods do not repeat the clipping. Clipping is a
@@ -12,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "LIMIT_RTOL",
     "QP_FEASIBILITY_ATOL",
     "QP_FEASIBILITY_RTOL",
     "QP_STRICT_RTOL",
@@ -21,10 +23,6 @@ __all__ = [
     "clip_controls",
     "clip_velocities",
 ]
-
-#: Relative slack accepted when a given state is checked against a norm limit (the result of
-#: a clip may exceed the limit by a rounding error, about 1e-16 relative).
-LIMIT_RTOL: float = 1e-9
 
 #: A small-QP candidate ``x`` counts as feasible when every constraint residual ``g.x - h``
 #: (row scaled to ``|g| = 1``) is at most

@@ -34,8 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.baselines._limits import LIMIT_RTOL, clip_controls
+from planner.baselines._limits import clip_controls
 from planner.baselines._validation import controls_like, flock_state
+from planner.plan_tolerances import LIMIT_RTOL
 from primitives._validate import optional_positive, positive_scalar
 
 __all__ = ["ZOHStep", "applied_controls", "zoh_step", "zoh_coefficients"]

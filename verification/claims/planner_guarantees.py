@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.plan_tolerances import LIMIT_RTOL, SAFETY_ATOL
 from primitives import exact as pex
 from primitives.tolerances import FEASIBILITY_ATOL
 
@@ -12,7 +13,7 @@ from ..claim import HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
 from ..exact import CentreSegment, largest_g, safety_margin
 from ..planning import case_centre, oracle_for, plan_case
 from ..strategies import planning_cases
-from ..tolerances import ORACLE_ATOL, ORACLE_RTOL, SAFETY_ATOL
+from ..tolerances import ORACLE_ATOL, ORACLE_RTOL
 from ._captured import packed_boid_example
 
 __all__ = [
@@ -29,8 +30,6 @@ __all__ = [
     "check_certified",
     "check_uncertified",
 ]
-
-_LIMIT_RTOL = 1e-9
 
 FEASIBLE_STATEMENT = (
     "For every planning problem whose constraints hold at t0 (pairs >= 2R apart, "
@@ -96,11 +95,11 @@ def check_feasible(case: PlanningCase) -> Outcome:
                       f"(neighbour {j}, {plan.structure})", margin=margin, time=t_m)
     vmax = prm.get("v_max")
     smax = pex.speed_extrema(tr)[1]
-    if vmax is not None and smax.value > vmax * (1 + _LIMIT_RTOL) + 1e-12:
+    if vmax is not None and smax.value > vmax * (1 + LIMIT_RTOL) + 1e-12:
         return failed(f"speed {smax.value:.6g} > v_max {vmax:.6g} at t={smax.time:.4g}")
     umax = prm.get("u_max")
     cmax = pex.control_extrema(tr)[1]
-    if umax is not None and cmax.value > umax * (1 + _LIMIT_RTOL) + 1e-12:
+    if umax is not None and cmax.value > umax * (1 + LIMIT_RTOL) + 1e-12:
         return failed(f"control {cmax.value:.6g} > u_max {umax:.6g} at t={cmax.time:.4g}")
     centre = case_centre(case)
     g = largest_g(tr, [CentreSegment(plan.t0, plan.tf, centre)], prm["D"])
