@@ -25,8 +25,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from primitives import kernels
-from primitives._validate import finite_array
 from primitives.arcs import Cubic
+from primitives.validation import finite_array
 
 from . import candidates as cd
 from . import pieces as pc

@@ -12,13 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from primitives._validate import (
+from primitives.validation import (
+    distinct_points,
     finite_array,
     integer_at_least,
     nonnegative_scalar,
     optional_positive,
     positive_scalar,
 )
+
+from .plan_tolerances import COINCIDENT_ATOL
 
 __all__ = [
     "POLICIES",
@@ -208,6 +211,7 @@ class FlockConfig:
                     i = int(np.argmax(speed))
                     raise ValueError(f"initial velocities must satisfy |v_i| <= v_max = "
                                      f"{self.v_max!r}, got |v_{i}| = {speed[i]!r}")
+            distinct_points("initial positions", p, atol=COINCIDENT_ATOL * (1.0 + self.R))
             p.flags.writeable = False
             v.flags.writeable = False
             set_(self, "initial", (p, v))

@@ -34,9 +34,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from primitives._validate import finite_array, finite_scalar, positive_scalar
 from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
+from primitives.validation import describe, finite_array, finite_scalar, positive_scalar
 
 from . import candidates as cd
 from . import pieces as pc
@@ -162,9 +162,16 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     horizon (the rest: the predictions, the terminal state, coincident neighbours)."""
     d = p0.shape[0]
     parts = [_part(0, centre, d)]
-    if isinstance(neighbours, Trajectory) or not isinstance(neighbours, Sequence | tuple):
-        neighbours = tuple(neighbours) if not isinstance(neighbours, Trajectory) else (
-            neighbours,)
+    if neighbours is None:
+        neighbours = ()
+    elif isinstance(neighbours, Trajectory):
+        neighbours = (neighbours,)
+    elif not isinstance(neighbours, Sequence | tuple):
+        try:
+            neighbours = tuple(neighbours)
+        except TypeError as exc:
+            raise TypeError(f"neighbours must be a sequence of Trajectory (or None), got "
+                            f"{type(neighbours).__name__}") from exc
     for j, traj in enumerate(neighbours, 1):
         parts.append(_part(j, traj, d))
     term = None
@@ -199,8 +206,9 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
         Predicted neighbourhood centre ``c_i(t)``, polynomial, starting at or before ``t0``;
         coasted past its end when it is shorter than the horizon.
     params : Params
-    neighbours : sequence of Trajectory
-        Predicted neighbours for the safety constraint ``|p_j - p_i| >= 2R`` (same rules).
+    neighbours : sequence of Trajectory, or None
+        Predicted neighbours for the safety constraint ``|p_j - p_i| >= 2R`` (same rules);
+        ``None`` or empty: no neighbours.
     horizon : float, optional
         ``tf - t0`` (default ``params.horizon``).
     terminal : (p_f, v_f), optional
@@ -262,7 +270,7 @@ def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
         if p.kind == "safety":
             if not (isinstance(p.neighbour, (int, np.integer)) and 0 <= p.neighbour < J):
                 raise ValueError(f"hint[{k}].neighbour must index one of the {J} neighbours, "
-                                 f"got {p.neighbour!r}")
+                                 f"got {describe(p.neighbour)}")
             n = finite_array(f"hint[{k}].normal", p.normal, shape=(d,))
             size = float(np.linalg.norm(n))
             if not size > 0.0:

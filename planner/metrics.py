@@ -25,8 +25,8 @@ import shapely
 from scipy.spatial import cKDTree
 
 from primitives import polynomial as poly
-from primitives._validate import finite_array, nonnegative_scalar, positive_scalar
 from primitives.tolerances import FEASIBILITY_ATOL, TIME_ATOL
+from primitives.validation import finite_array, nonnegative_scalar, points, positive_scalar
 
 from .neighbourhoods import largest_component_size, neighbourhood_centres
 
@@ -70,13 +70,6 @@ Motion = tuple[np.ndarray, np.ndarray]
 # ---------------------------------------------------------------------------------------
 # sampled alignment and spread
 # ---------------------------------------------------------------------------------------
-def _states(name: str, value) -> np.ndarray:
-    arr = finite_array(name, value)
-    if arr.ndim not in (2, 3) or arr.shape[-1] < 1 or arr.shape[-2] < 1:
-        raise ValueError(f"{name} must have shape (N, d) or (T, N, d), got shape {arr.shape}")
-    return arr
-
-
 def _unit(v: np.ndarray) -> np.ndarray:
     speed = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.where(speed > SPEED_ATOL, v / np.where(speed > SPEED_ATOL, speed, 1.0), 0.0)
@@ -99,7 +92,7 @@ def polarization(velocities):
         1 for an aligned flock, near 0 for random headings. A boid slower than
         :data:`SPEED_ATOL` contributes a zero vector (but still counts in N).
     """
-    v = _states("velocities", velocities)
+    v = points("velocities", velocities, series=True)
     return _scalar_or_series(np.linalg.norm(_unit(v).mean(axis=-2), axis=-1))
 
 
@@ -130,10 +123,8 @@ def velocity_correlation(velocities, *, connected: bool = False):
     -------
     float in [-1/(N-1), 1], or array of shape (T,)
     """
-    v = _states("velocities", velocities)
+    v = points("velocities", velocities, min_points=2, series=True)
     n = v.shape[-2]
-    if n < 2:
-        raise ValueError(f"velocities must hold at least 2 boids, got shape {v.shape}")
     if connected:
         v = v - v.mean(axis=-2, keepdims=True)
     e = _unit(v)
@@ -153,7 +144,7 @@ def velocity_dispersion(velocities):
     -------
     float, or array of shape (T,)
     """
-    v = _states("velocities", velocities)
+    v = points("velocities", velocities, series=True)
     dev = v - v.mean(axis=-2, keepdims=True)
     return _scalar_or_series(np.mean(np.sum(dev**2, axis=-1), axis=-1))
 
@@ -169,7 +160,7 @@ def speed_spread(velocities):
     -------
     float, or array of shape (T,)
     """
-    s = np.linalg.norm(_states("velocities", velocities), axis=-1)
+    s = np.linalg.norm(points("velocities", velocities, series=True), axis=-1)
     return _scalar_or_series(s.max(axis=-1) - s.min(axis=-1))
 
 
@@ -187,9 +178,7 @@ def nearest_distance(positions):
     -------
     float, or array of shape (T,)
     """
-    p = _states("positions", positions)
-    if p.shape[-2] < 2:
-        raise ValueError(f"positions must hold at least 2 boids, got shape {p.shape}")
+    p = points("positions", positions, min_points=2, series=True)
     stack = p.reshape((-1,) + p.shape[-2:])
     out = np.empty(stack.shape[0])
     for t, pts in enumerate(stack):
@@ -549,7 +538,7 @@ def task_constraint(positions, neighbours, D: float) -> np.ndarray:
     array, shape (N,) or (T, N)
     """
     D = positive_scalar("D", D)
-    p = _states("positions", positions)
+    p = points("positions", positions, series=True)
     c = neighbourhood_centres(p, neighbours)
     return np.sum((p - c) ** 2, axis=-1) - D**2
 
@@ -664,7 +653,7 @@ def flock_radius(positions):
     -------
     float, or array of shape (T,)
     """
-    p = _states("positions", positions)
+    p = points("positions", positions, series=True)
     if p.shape[-1] != 2:
         raise ValueError(f"positions must be planar (last axis 2) for flock_radius, got shape "
                          f"{p.shape}")
@@ -718,8 +707,8 @@ def compute_metrics(times, positions, velocities, neighbours, *, R: float, D: fl
     R = positive_scalar("R", R)
     D = positive_scalar("D", D)
     t = finite_array("times", times, ndim=1)
-    p = _states("positions", positions)
-    v = _states("velocities", velocities)
+    p = points("positions", positions, series=True)
+    v = points("velocities", velocities, series=True)
     if p.ndim != 3 or p.shape != v.shape or p.shape[0] != t.shape[0]:
         raise ValueError(f"times, positions and velocities must have shapes (T,), (T, N, d), "
                          f"(T, N, d), got {t.shape}, {p.shape}, {v.shape}")

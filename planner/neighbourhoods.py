@@ -20,7 +20,6 @@ Nothing here assumes the space has two dimensions.
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +27,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from primitives._validate import finite_array
+from primitives.validation import integer_at_least, neighbour_indices, points
 
 __all__ = [
     "TIE_RTOL",
@@ -45,43 +44,6 @@ __all__ = [
 #: Two squared distances within this relative tolerance may be a tie the KD-tree ordered
 #: arbitrarily; such rows are re-resolved exactly (by squared distance, then index).
 TIE_RTOL: float = 1e-12
-
-
-def _positions(positions) -> np.ndarray:
-    arr = finite_array("positions", positions, ndim=2)
-    if arr.shape[0] < 2:
-        raise ValueError(f"positions must hold at least 2 boids, got shape {arr.shape}")
-    if arr.shape[1] < 1:
-        raise ValueError(f"positions must have a non-empty space axis, got shape {arr.shape}")
-    return arr
-
-
-def _count(name: str, value, *, low: int, high: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    out = int(value)
-    if out < low or (high is not None and out > high):
-        upper = "" if high is None else f" and <= {high}"
-        raise ValueError(f"{name} must be >= {low}{upper}, got {out!r}")
-    return out
-
-
-def _neighbour_array(name: str, neighbours, n: int | None = None) -> np.ndarray:
-    arr = np.asarray(neighbours)
-    if arr.ndim != 2:
-        raise ValueError(f"{name} must have shape (N, k), got shape {arr.shape}")
-    if arr.size and not np.issubdtype(arr.dtype, np.integer):
-        raise TypeError(f"{name} must be an integer array, got dtype {arr.dtype}")
-    arr = arr.astype(np.intp, copy=False)
-    n = arr.shape[0] if n is None else n
-    if arr.size and (arr.min() < 0 or arr.max() >= n):
-        raise ValueError(f"{name} must hold indices in [0, {n}), got range "
-                         f"[{arr.min()}, {arr.max()}]")
-    if arr.size and np.any(arr == np.arange(arr.shape[0])[:, None]):
-        rows = np.nonzero(np.any(arr == np.arange(arr.shape[0])[:, None], axis=1))[0]
-        raise ValueError(f"{name} must not list a boid as its own neighbour, got rows "
-                         f"{rows[:5].tolist()}")
-    return arr
 
 
 def _order_row(i: int, cand: np.ndarray, pts: np.ndarray, k: int) -> tuple[np.ndarray, float]:
@@ -110,9 +72,9 @@ def knn(positions, k: int) -> np.ndarray:
         squared distance are ordered by index, so the result is a deterministic function of
         ``positions``; a KD-tree (``scipy.spatial.cKDTree``) keeps the cost O(N log N).
     """
-    pts = _positions(positions)
+    pts = points("positions", positions, min_points=2)
     n = pts.shape[0]
-    k = _count("k", k, low=1, high=n - 1)
+    k = integer_at_least("k", k, 1, high=n - 1)
     m = min(n, k + 2)
     tree = cKDTree(pts)
     _, idx = tree.query(pts, k=m)
@@ -160,16 +122,8 @@ def neighbourhood_centres(positions, neighbours) -> np.ndarray:
     -------
     array, shape of ``positions``
     """
-    pts = finite_array("positions", positions)
-    nb = np.asarray(neighbours)
-    if pts.ndim not in (2, 3) or nb.ndim != pts.ndim or nb.shape[:-1] != pts.shape[:-1]:
-        raise ValueError(f"positions and neighbours must have shapes (..., N, d) and "
-                         f"(..., N, k), got {pts.shape} and {nb.shape}")
-    if nb.size and not np.issubdtype(nb.dtype, np.integer):
-        raise TypeError(f"neighbours must be an integer array, got dtype {nb.dtype}")
-    if nb.size and (nb.min() < 0 or nb.max() >= pts.shape[-2]):
-        raise ValueError(f"neighbours must hold indices in [0, {pts.shape[-2]}), got range "
-                         f"[{nb.min()}, {nb.max()}]")
+    pts = points("positions", positions, series=True)
+    nb = neighbour_indices("neighbours", neighbours, leading=pts.shape[:-1])
     if pts.ndim == 2:
         return pts[nb].mean(axis=1)
     t = np.arange(pts.shape[0])[:, None, None]
@@ -224,8 +178,8 @@ def neighbourhood_switches(old, new) -> NeighbourhoodSwitches:
     -------
     NeighbourhoodSwitches
     """
-    a = _neighbour_array("old", old)
-    b = _neighbour_array("new", new)
+    a = neighbour_indices("old", old)
+    b = neighbour_indices("new", new)
     if a.shape != b.shape:
         raise ValueError(f"old and new must have the same shape, got {a.shape} and {b.shape}")
     changed = np.any(np.sort(a, axis=1) != np.sort(b, axis=1), axis=1)
@@ -249,7 +203,7 @@ def knn_graph(neighbours, *, symmetric: bool = True) -> csr_matrix:
     scipy.sparse.csr_matrix of bool, shape (N, N)
         Entry (i, j) is true when j in N_i (or, symmetrised, either way round).
     """
-    nb = _neighbour_array("neighbours", neighbours)
+    nb = neighbour_indices("neighbours", neighbours)
     n, k = nb.shape
     rows = np.repeat(np.arange(n), k)
     cols = nb.ravel()

@@ -8,9 +8,10 @@ task constraint, the optional speed and control limits, and the default planning
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
-from primitives._validate import (
+from primitives.validation import (
     integer_at_least,
     nonnegative_scalar,
     optional_positive,
@@ -30,7 +31,8 @@ class Params:
         Boid radius, ``R > 0``; two boids must stay at least ``2R`` apart.
     D : float
         Flocking radius, ``D > 0``; a boid must stay within ``D`` of its neighbourhood
-        centre. With ``k == 1`` the centre is the one neighbour, so ``D >= 2R`` is required.
+        centre. ``D < 2R`` is an error with ``k == 1`` and a warning with ``k >= 2`` (see
+        the notes).
     k : int
         Neighbourhood size (k nearest other boids), ``k >= 1``.
     alpha : float
@@ -45,6 +47,40 @@ class Params:
     ------
     TypeError, ValueError
         Naming the field and the offending value.
+
+    Warns
+    -----
+    UserWarning
+        ``D < 2R`` with ``k >= 2`` (see the notes).
+
+    Notes
+    -----
+    How small ``D`` may be follows from safety. Every neighbour ``p_j`` of a boid at ``p``
+    is at least ``2R`` away from it (``|p_j - p| >= 2R``, and the neighbours are at least
+    ``2R`` apart from each other), and the centre is their mean
+    ``c = (1/k) sum_j p_j``:
+
+    * ``k == 1``: the centre *is* the neighbour, so ``|p - c| >= 2R`` whenever the boid is
+      safe. The task ``|p - c| <= D`` and safety cannot both hold with ``D < 2R``: a
+      ``ValueError``.
+    * ``k >= 2``: the mean of ``k`` points outside the ball of radius ``2R`` around ``p``
+      can be ``p`` itself (two neighbours on opposite sides, ``4R`` apart), so any
+      ``D > 0`` can hold, and is kept. But only for a boid whose neighbours surround it
+      nearly symmetrically: where they all lie on one side of it, as at the edge of a
+      flock, the centre is pulled towards them (by about ``1.15 R`` for a boid on the
+      straight edge of a hexagonal lattice of spacing ``2R`` with ``k = 6``, more at a
+      corner), and a small ``D`` cannot hold there. ``D < 2R`` is therefore accepted with a
+      ``UserWarning`` that says so: expect ``"slack"`` plans for the boids at a flock's
+      edge.
+
+    Examples
+    --------
+    >>> Params(R=0.5, D=2.0).k
+    6
+    >>> Params(R=1.0, D=0.5, k=1)
+    Traceback (most recent call last):
+    ...
+    ValueError: D must be >= 2R when k == 1 (the centre is the neighbour), got D=0.5, R=1.0
     """
 
     R: float
@@ -64,6 +100,12 @@ class Params:
         for name in ("v_max", "u_max"):
             set_(self, name, optional_positive(name, getattr(self, name)))
         set_(self, "horizon", positive_scalar("horizon", self.horizon))
-        if self.k == 1 and self.D < 2.0 * self.R:
-            raise ValueError(f"D must be >= 2R when k == 1 (the centre is the neighbour), got "
-                             f"D={self.D!r}, R={self.R!r}")
+        if self.D < 2.0 * self.R:
+            if self.k == 1:
+                raise ValueError(f"D must be >= 2R when k == 1 (the centre is the neighbour), "
+                                 f"got D={self.D!r}, R={self.R!r}")
+            warnings.warn(f"D={self.D!r} < 2R={2.0 * self.R!r}: with k={self.k} the task "
+                          "|p - c| <= D holds only where a boid's neighbours surround it "
+                          "nearly symmetrically; where they lie on one side of it (at the edge "
+                          "of a flock) the centre is pulled about R or more towards them: "
+                          "expect slack plans there", UserWarning, stacklevel=3)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from primitives._validate import finite_array, finite_scalar
+from primitives.validation import finite_array, finite_scalar
 
 __all__ = ["Event", "EVENT_KINDS", "FlockResult", "pack_motions"]
 

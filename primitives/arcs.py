@@ -18,8 +18,8 @@ import numpy as np
 
 from . import kernels
 from . import polynomial as poly
-from ._validate import finite_array, interval
 from .tolerances import TIME_ATOL
+from .validation import finite_array, interval
 
 __all__ = ["Arc", "PolynomialArc", "Coast", "Cubic", "readonly"]
 

@@ -8,7 +8,7 @@ import threading
 import numpy as np
 
 from . import kernels
-from ._validate import finite_view
+from .validation import finite_view
 
 __all__ = ["cubic_coefficients"]
 

@@ -19,10 +19,10 @@ from typing import NamedTuple
 import numpy as np
 
 from . import polynomial as poly
-from ._validate import finite_scalar, interval, positive_scalar
 from .arcs import Arc
 from .tolerances import TIME_ATOL
 from .trajectory import Trajectory
+from .validation import finite_scalar, interval, positive_scalar
 
 __all__ = [
     "At",

@@ -27,10 +27,10 @@ import numpy as np
 
 from . import kernels
 from . import polynomial as poly
-from ._validate import finite_array, finite_scalar, interval, positive_scalar
 from .arcs import Arc, Cubic, _cubic_coeffs, readonly
 from .tolerances import JUNCTION_FLAT_RTOL, JUNCTION_MERGE_RTOL, TIME_ATOL
 from .trajectory import Trajectory
+from .validation import finite_array, finite_scalar, interval, positive_scalar
 
 __all__ = [
     "TrackingEntry",

@@ -18,8 +18,8 @@ from typing import ClassVar
 import numpy as np
 
 from . import kernels
-from ._validate import finite_array, interval, positive_scalar
 from .arcs import Arc, readonly
+from .validation import finite_array, interval, positive_scalar
 
 __all__ = ["Saturated"]
 

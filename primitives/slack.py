@@ -22,9 +22,9 @@ import numpy as np
 
 from . import kernels
 from . import polynomial as poly
-from ._validate import finite_array, interval, positive_scalar
 from .arcs import Arc, readonly
 from .trajectory import Trajectory
+from .validation import finite_array, interval, positive_scalar
 
 __all__ = ["SlackArc", "slack_beta"]
 

@@ -20,9 +20,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from ._validate import finite_array, interval
 from .arcs import Arc, readonly
 from .trajectory import Trajectory
+from .validation import finite_array, interval
 
 __all__ = ["TaskTracking", "SafetyTracking"]
 

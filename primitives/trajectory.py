@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import polynomial as poly
-from ._validate import finite_scalar, interval
 from .arcs import Arc, Coast, PolynomialArc, readonly
 from .tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL, TIME_ATOL
+from .validation import finite_scalar, interval
 
 __all__ = ["Trajectory", "mean_trajectory"]
 

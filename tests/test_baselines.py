@@ -119,11 +119,11 @@ def test_wrong_types_raise_type_error():
 
 @pytest.mark.parametrize("positions, velocities, neighbours, match", [
     (np.zeros(6), np.zeros(6), np.zeros((6, 1), int), r"positions must have shape \(N, d\)"),
-    (np.zeros((4, 2)), np.zeros((4, 3)), [[1], [0], [3], [2]], "velocities must have the shape"),
+    (np.zeros((4, 2)), np.zeros((4, 3)), [[1], [0], [3], [2]], r"velocities must have shape \(4,"),
     (np.zeros((4, 2)), np.zeros((4, 2)), [[1, 2], [0, 2]], r"neighbours must have shape"),
-    (np.zeros((4, 2)), np.zeros((4, 2)), [[1], [0], [2], [2]], "contains the boid itself"),
+    (np.zeros((4, 2)), np.zeros((4, 2)), [[1], [0], [2], [2]], "its own neighbour"),
     (np.zeros((4, 2)), np.zeros((4, 2)), [[1], [0], [7], [2]], r"indices in \[0, 4\)"),
-    (np.zeros((4, 2)), np.zeros((4, 2)), [[1, 1], [0, 2], [0, 1], [0, 1]], "repeats an index"),
+    (np.zeros((4, 2)), np.zeros((4, 2)), [[1, 1], [0, 2], [0, 1], [0, 1]], "repeat an index"),
     (np.zeros((4, 2)), np.zeros((4, 2)), np.zeros((4, 4), int), "1 <= k < N"),
     (np.full((4, 2), np.nan), np.zeros((4, 2)), [[1], [0], [3], [2]], "positions must be finite"),
 ])

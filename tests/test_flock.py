@@ -65,6 +65,13 @@ def test_all_is_exported():
 
 
 # -- configuration -------------------------------------------------------------------------
+def _near_copy() -> np.ndarray:
+    """Six points, the last 1e-13 from the fifth (coincident for the planner)."""
+    pts = np.arange(12.0).reshape(6, 2)
+    pts[5] = pts[4] + [1e-13, 0.0]
+    return pts
+
+
 @pytest.mark.parametrize(("change", "pattern"), [
     ({"n": 1}, r"n must be >= 2, got 1"),
     ({"k": 6}, r"k must be < n = 6, got 6"),
@@ -79,6 +86,10 @@ def test_all_is_exported():
     ({"alpha": -1.0}, r"alpha must be >= 0"),
     ({"initial": (np.zeros((5, 2)), np.zeros((5, 2)))}, r"initial positions must have shape"),
     ({"initial": (np.zeros((6, 2)), np.ones((6, 2))), "v_max": 0.5}, r"\|v_i\| <= v_max"),
+    ({"initial": (np.arange(12.0).reshape(6, 2) % 6, np.zeros((6, 2)))},
+     r"^initial positions must hold distinct points, got rows 0 and 3 at distance 0\.0$"),
+    ({"initial": (_near_copy(), np.zeros((6, 2)))},
+     r"rows 4 and 5 at distance \d\.\d*e-1[34]$"),
 ])
 def test_config_rejects_bad_values(change, pattern):
     with pytest.raises(ValueError, match=pattern):

@@ -287,7 +287,7 @@ def test_layouts_are_shared_read_only_and_do_not_leak_between_problems():
 
 @pytest.mark.parametrize("n", [2, 64, 65, 500])
 def test_finiteness_checks_on_small_and_large_arrays(n):
-    from primitives._validate import finite_array, finite_scalar, finite_view
+    from primitives.validation import finite_array, finite_scalar, finite_view
     x = np.linspace(0.0, 1.0, n)
     assert finite_array("x", x) is not x and finite_view("x", x) is x
     for bad in (np.nan, np.inf, -np.inf):
@@ -297,5 +297,5 @@ def test_finiteness_checks_on_small_and_large_arrays(n):
             with pytest.raises(ValueError, match="^x must be finite"):
                 fn("x", y)
     assert finite_scalar("t", 0.5) == 0.5
-    with pytest.raises(ValueError, match="^t must be finite"):
+    with pytest.raises(ValueError, match="^t must be a finite number"):
         finite_scalar("t", float("nan"))

@@ -63,3 +63,31 @@ def test_constraint_summary_unpacks():
     g, m = s
     assert (g, m) == (-0.1, 0.2)
     assert set(STATUSES) == {"optimal", "slack", "partial", "separating", "infeasible"}
+
+
+def test_flocking_radius_below_2r():
+    # k == 1: the centre is the one neighbour, at least 2R away from a safe boid.
+    with pytest.raises(ValueError, match=r"D must be >= 2R when k == 1 .* got D=0\.5, R=1\.0"):
+        Params(R=1.0, D=0.5, k=1)
+    # k >= 2: reachable by neighbours on both sides, but not at a flock's edge: a warning
+    # naming the values and the reason.
+    with pytest.warns(UserWarning, match=r"D=0\.5 < 2R=2\.0: with k=6 .* edge of a flock"):
+        p = Params(R=1.0, D=0.5)
+    assert p.D == 0.5
+    with pytest.warns(UserWarning, match="k=2"):
+        Params(R=1.0, D=1.999, k=2)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Params(R=1.0, D=2.0)  # D == 2R: no warning
+        Params(R=1.0, D=2.0, k=1)
+
+
+def test_flocking_radius_below_2r_is_kept_by_a_surrounded_boid():
+    # What the warning says is possible: two neighbours on opposite sides, 2R from the boid,
+    # put the centre on the boid (task g = -D^2 < 0 for any D > 0, safety margin 0).
+    R, D = 1.0, 0.5
+    boid, nbs = np.zeros(2), np.array([[2.0 * R, 0.0], [-2.0 * R, 0.0]])
+    centre = nbs.mean(axis=0)
+    assert np.sum((boid - centre) ** 2) - D**2 < 0.0
+    assert np.min(np.sum((nbs - boid) ** 2, axis=1)) - 4.0 * R**2 >= 0.0

@@ -21,8 +21,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from planner.baselines._limits import clip_controls
-from planner.baselines._validation import flock_state, neighbour_indices
-from primitives._validate import optional_positive, positive_scalar
+from primitives.validation import (
+    flock_state,
+    neighbour_indices,
+    optional_positive,
+    positive_scalar,
+)
 
 __all__ = ["BaselineController"]
 
@@ -95,7 +99,7 @@ class BaselineController:
 
     def _validated(self, positions, velocities, neighbours):
         p, v = flock_state(positions, velocities)
-        nb = neighbour_indices(neighbours, p.shape[0])
+        nb = neighbour_indices("neighbours", neighbours, p.shape[0], k_min=1, distinct=True)
         return p, v, nb
 
     def control(self, positions, velocities, neighbours) -> np.ndarray:

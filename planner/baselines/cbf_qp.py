@@ -88,7 +88,7 @@ import numpy as np
 from planner.baselines._base import BaselineController
 from planner.baselines._limits import clip_controls
 from planner.baselines.small_qp import _solve
-from primitives._validate import integer_at_least, nonnegative_scalar, positive_scalar
+from primitives.validation import integer_at_least, nonnegative_scalar, positive_scalar
 
 __all__ = ["QPStatus", "OPTIMAL", "RELAXED", "CBFConstraints", "CBFQPSolution", "CBFQP"]
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baselines._base import BaselineController
-from primitives._validate import nonnegative_scalar, positive_scalar
+from primitives.validation import nonnegative_scalar, positive_scalar
 
 __all__ = ["SEPARATION_FLOOR", "Reynolds", "reynolds_terms"]
 

@@ -43,7 +43,7 @@ from planner.baselines._limits import (
     QP_RANK_TOL,
     QP_STRICT_RTOL,
 )
-from primitives._validate import integer_at_least
+from primitives.validation import integer_at_least
 
 __all__ = ["SmallQPResult", "min_norm_qp", "candidate_active_sets"]
 

@@ -35,9 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baselines._limits import clip_controls
-from planner.baselines._validation import controls_like, flock_state
 from planner.plan_tolerances import LIMIT_RTOL
-from primitives._validate import optional_positive, positive_scalar
+from primitives.validation import finite_array, flock_state, optional_positive, positive_scalar
 
 __all__ = ["ZOHStep", "applied_controls", "zoh_step", "zoh_coefficients"]
 
@@ -78,7 +77,7 @@ class ZOHStep:
 
 def _check(positions, velocities, controls, dt, v_max, u_max):
     p, v = flock_state(positions, velocities, min_boids=1)
-    u = controls_like("controls", controls, p.shape)
+    u = finite_array("controls", controls, shape=p.shape)
     dt = positive_scalar("dt", dt)
     v_max = optional_positive("v_max", v_max)
     u_max = optional_positive("u_max", u_max)
@@ -88,7 +87,7 @@ def _check(positions, velocities, controls, dt, v_max, u_max):
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise ValueError(f"velocities must satisfy |v_i| <= v_max={v_max!r} at the start "
-                             f"of a step, got |v_{i}|={speed[i]!r}")
+                             f"of a step, got |v_{i}|={float(speed[i])!r}")
     return p, v, u, dt, v_max, u_max
 
 
