@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import quad
-from test_primitives_strategies import dims, plans, reals, vectors
 
 from primitives import Coast, Cubic, PolynomialArc, Trajectory, cubic_coefficients, kernels
+from tests.test_primitives_strategies import dims, plans, reals, vectors
 
 
 @given(dims.flatmap(lambda d: st.tuples(*[vectors(d)] * 4)), reals(-2, 2), reals(0.05, 5.0))

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_primitives_strategies import dims, reals
 
 from primitives import batch, cubic_coefficients, kernels, symbolic
+from tests.test_primitives_strategies import dims, reals
 
 WEIGHTS = ("a_dp", "a_dv", "b_dp", "b_dv", "energy_dp_dp", "energy_dp_dv", "energy_dv_dv")
 

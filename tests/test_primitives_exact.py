@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_primitives_strategies import centres, dims, plans, reals
 
 from primitives import (
     Trajectory,
@@ -18,6 +17,7 @@ from primitives import (
     speed_extrema,
 )
 from primitives import polynomial as poly
+from tests.test_primitives_strategies import centres, dims, plans, reals
 
 pairs = dims.flatmap(lambda d: st.tuples(plans(d), centres(d)))
 GRID = np.linspace(0.0, 4.0, 8001)

@@ -7,7 +7,6 @@ import pytest
 import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
-from test_primitives_strategies import centres, dims, plans, reals, unit_vectors, vectors
 
 from primitives import (
     Cubic,
@@ -23,6 +22,7 @@ from primitives import (
 )
 from primitives import polynomial as poly
 from primitives.junctions import junction_polynomial
+from tests.test_primitives_strategies import centres, dims, plans, reals, unit_vectors, vectors
 
 
 def design_offset(T, p0, v0, r, dr, ddr):

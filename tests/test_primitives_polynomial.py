@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_primitives_strategies import reals
 
 from primitives import polynomial as poly
+from tests.test_primitives_strategies import reals
 
 roots_lists = st.lists(reals(-3.0, 3.0), min_size=1, max_size=5)
 

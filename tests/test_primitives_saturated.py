@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import quad, solve_ivp
-from test_primitives_strategies import dims, reals, vectors
 
 from primitives import Saturated
+from tests.test_primitives_strategies import dims, reals, vectors
 
 
 @st.composite

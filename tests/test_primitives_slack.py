@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad, solve_ivp
-from test_primitives_strategies import centres, dims, reals, vectors
 
 from primitives import SlackArc, Trajectory, slack_beta
+from tests.test_primitives_strategies import centres, dims, reals, vectors
 
 
 @st.composite

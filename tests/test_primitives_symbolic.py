@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import sympy as sp
 from hypothesis import given
-from test_primitives_strategies import reals
 
 from primitives import kernels, symbolic
+from tests.test_primitives_strategies import reals
 
 DERIVATIONS = [symbolic.unconstrained_arc, symbolic.cubic_bvp, symbolic.cubic_bvp_weights,
                symbolic.coast, symbolic.fixed_position_free_velocity,

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import quad
-from test_primitives_strategies import centres, dims, reals, unit_vectors
 
 from primitives import SafetyTracking, TaskTracking, Trajectory
 from primitives import polynomial as poly
+from tests.test_primitives_strategies import centres, dims, reals, unit_vectors
 
 
 @st.composite

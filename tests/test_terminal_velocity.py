@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_flock_acceptance import FIXED, FIXED_SEEDS
 
 from planner.controllers import HybridPlanner
 from planner.flock import FlockConfig, simulate
 from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, kernels
+from tests.test_flock_acceptance import FIXED, FIXED_SEEDS
 from verification import oracle
 
 finite = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from test_planner import independent_check
 
 from planner import flock as F
 from planner.flock import FlockConfig, simulate
@@ -23,6 +22,7 @@ from planner.params import Params
 from planner.touchset import Point
 from primitives import Coast, Cubic, Trajectory
 from primitives.tolerances import FEASIBILITY_ATOL
+from tests.test_planner import independent_check
 
 
 def _chase():
