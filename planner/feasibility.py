@@ -13,6 +13,7 @@ bounds settle most pieces without any root.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -22,8 +23,9 @@ from . import extrema
 from . import pieces as pc
 from .params import Params
 from .plan_tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
+from .plans import ConstraintSummary
 
-__all__ = ["Problem", "Check", "check", "check_many", "summary_of", "slack_integral"]
+__all__ = ["Problem", "check", "check_many", "summary_of", "slack_integral"]
 
 #: Row layouts of checks kept for reuse (one per grid shape, constraint set and parameters;
 #: every one-piece replan with the same horizon and neighbour count shares one).
@@ -114,59 +116,6 @@ class Problem:
 
     def centre_at(self, t: float, order: int = 0) -> np.ndarray:
         return pc.evaluate(self.centre, t, order)
-
-
-@dataclass(frozen=True, slots=True)
-class Check:
-    """Exact constraint values of one candidate.
-
-    ``task`` is ``max g``, ``safety`` is ``min |p_j - p|^2 - 4R^2`` (``+inf`` without
-    neighbours), ``speed`` and ``control`` are the largest ``|v|`` and ``|u|``; each ``*_time``
-    is when (absolute time). When the check was run in bound mode (``exact=False``) a value
-    on the safe side of its limit may be only a bound (its time is then ``NaN``), and a value
-    over its limit may be any value over it (for safety, ``neighbour`` is still the one that
-    comes closest); ``exact`` tells whether every value is the exact extremum over the whole
-    horizon.
-    """
-
-    task: float
-    task_time: float
-    safety: float
-    safety_time: float
-    neighbour: int
-    speed: float
-    speed_time: float
-    control: float
-    control_time: float
-    params: Params
-    exact: bool = True
-
-    @property
-    def task_ok(self) -> bool:
-        return self.task <= TASK_ATOL
-
-    @property
-    def safety_ok(self) -> bool:
-        return self.safety >= -SAFETY_ATOL
-
-    @property
-    def speed_ok(self) -> bool:
-        vm = self.params.v_max
-        return vm is None or self.speed <= vm * (1.0 + LIMIT_RTOL)
-
-    @property
-    def control_ok(self) -> bool:
-        um = self.params.u_max
-        return um is None or self.control <= um * (1.0 + LIMIT_RTOL)
-
-    @property
-    def feasible(self) -> bool:
-        return self.task_ok and self.safety_ok and self.speed_ok and self.control_ok
-
-    @property
-    def hard_but_task(self) -> bool:
-        """Every constraint except the task one holds (what a slack plan must satisfy)."""
-        return self.safety_ok and self.speed_ok and self.control_ok
 
 
 def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):
@@ -342,7 +291,7 @@ def _rows(problem: Problem, plan: pc.Pieces, exact: bool, neighbours: bool,
                  exact and task_from is None and neighbours)
 
 
-def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
+def _assemble(r: _Rows, vals, taus, rows, bounds) -> ConstraintSummary:
     task, task_t = -np.inf, np.nan
     safety, safety_t, who = np.inf, np.nan, -1
     out = {"speed": (np.nan, np.nan), "control": (np.nan, np.nan)}
@@ -361,8 +310,9 @@ def _assemble(r: _Rows, vals, taus, rows, bounds) -> Check:
             safety, safety_t = -vals[k], r.gl[piece] + taus[k]
         else:
             out[name] = (math.sqrt(max(vals[k], 0.0)), r.gl[local] + taus[k])
-    return Check(task, task_t, safety, safety_t, who, out["speed"][0], out["speed"][1],
-                 out["control"][0], out["control"][1], r.params, r.exact)
+    return ConstraintSummary(task, task_t, safety, safety_t, who, out["speed"][0],
+                             out["speed"][1], out["control"][0], out["control"][1],
+                             r.params.v_max, r.params.u_max, r.exact)
 
 
 def _stack(blocks: list) -> np.ndarray:
@@ -381,7 +331,7 @@ def _stack(blocks: list) -> np.ndarray:
     return f_all
 
 
-def _evaluate(all_rows: list[_Rows]) -> list[Check]:
+def _evaluate(all_rows: list[_Rows]) -> list[ConstraintSummary]:
     if len(all_rows) == 1:
         f_all = _stack(all_rows[0].blocks)
         lay = all_rows[0].layout
@@ -410,7 +360,7 @@ def _evaluate(all_rows: list[_Rows]) -> list[Check]:
 
 
 def check(problem: Problem, plan: pc.Pieces, *, exact: bool = True,
-          neighbours: bool = True, task_from: float | None = None) -> Check:
+          neighbours: bool = True, task_from: float | None = None) -> ConstraintSummary:
     """Constraint values of the candidate ``plan`` over the horizon.
 
     Parameters
@@ -436,7 +386,7 @@ def check(problem: Problem, plan: pc.Pieces, *, exact: bool = True,
     return _evaluate([_rows(problem, plan, exact, neighbours, task_from)])[0]
 
 
-def check_many(items, *, exact: bool = True) -> list[Check]:
+def check_many(items, *, exact: bool = True) -> list[ConstraintSummary]:
     """:func:`check` for many ``(problem, plan)`` pairs with one batched extrema call."""
     items = list(items)
     if not items:
@@ -444,7 +394,8 @@ def check_many(items, *, exact: bool = True) -> list[Check]:
     return _evaluate([_rows(p, c, exact, True, None) for p, c in items])
 
 
-def summary_of(problem: Problem, plan: pc.Pieces, chk: Check | None = None):
+def summary_of(problem: Problem, plan: pc.Pieces, chk: ConstraintSummary | None = None
+               ) -> ConstraintSummary | Callable[[], ConstraintSummary]:
     """``chk`` if it is exact over the whole horizon, else a function computing that check
     (for :class:`planner.plans.Plan`, which evaluates it on first access)."""
     if chk is not None and chk.exact:

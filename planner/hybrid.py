@@ -42,7 +42,7 @@ from . import candidates as cd
 from . import pieces as pc
 from . import separation, slack
 from .drop_search import drop_search, seed_normals
-from .feasibility import Check, Problem, check, summary_of
+from .feasibility import Problem, check, summary_of
 from .params import Params
 from .plan_tolerances import (
     COINCIDENT_ATOL,
@@ -53,7 +53,7 @@ from .plan_tolerances import (
     TANGENT_RTOL,
     TASK_ATOL,
 )
-from .plans import Plan
+from .plans import ConstraintSummary, Plan
 from .touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
 
 __all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
@@ -282,16 +282,17 @@ def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
     return tuple(sorted(out, key=lambda p: p.time))
 
 
-def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str,
+def _finish(problem: Problem, cand: cd.Candidate, chk: ConstraintSummary | None, status: str,
             message: str, certified: bool, slack_cost: float = 0.0,
-            safe_until: float | None = None, safe_from: float | None = None) -> Plan:
+            safe_until: float | None = None, safe_from: float | None = None,
+            stretch_status: str | None = None) -> Plan:
     if status != "infeasible":
         safe_until = problem.tf if safe_until is None else safe_until
         safe_from = problem.t0 if safe_from is None else safe_from
     return Plan(cand.trajectory(), float(cand.energy), float(slack_cost), status, message,
                 summary_of(problem, cand.pieces, chk), certified, cand.structure,
                 None if safe_until is None else float(safe_until),
-                None if safe_from is None else float(safe_from), cand.points)
+                None if safe_from is None else float(safe_from), cand.points, stretch_status)
 
 
 def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
@@ -342,16 +343,16 @@ def _deep(problem: Problem, point: Point) -> bool:
 
 def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
                      local_search: bool = True
-                     ) -> tuple[list[tuple[cd.Candidate, Check]], list]:
+                     ) -> tuple[list[tuple[cd.Candidate, ConstraintSummary]], list]:
     """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
     (the check is ``None`` for a coast known infeasible from its end point when the
     terminal touch won: it was not needed). ``hint``: points (:func:`hint_points`) to start
     the touch-set search from; ``local_search``: run the drop search on the cheapest touch-set
     plan with safety points; see :func:`solve_problem`."""
-    feasible: list[tuple[cd.Candidate, Check]] = []
-    rejected: list[tuple[cd.Candidate, Check]] = []
+    feasible: list[tuple[cd.Candidate, ConstraintSummary]] = []
+    rejected: list[tuple[cd.Candidate, ConstraintSummary]] = []
 
-    def consider(cand: cd.Candidate | None, chk: Check | None = None) -> bool:
+    def consider(cand: cd.Candidate | None, chk: ConstraintSummary | None = None) -> bool:
         if cand is None:
             return False
         if chk is None:
@@ -395,7 +396,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
     if ts.feasible and ts.certified:
         return feasible, rejected
     binding = {p.neighbour for p in ts.points if p.kind == "safety"}
-    binding |= {chk.neighbour for _, chk in rejected if not chk.safety_ok}
+    binding |= {chk.safety_neighbour for _, chk in rejected if not chk.safety_ok}
     flipped = {p.neighbour: -p.normal for p in ts.points
                if p.kind == "safety" and (not ts.feasible or _deep(problem, p))}
     if flipped:
@@ -505,7 +506,8 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
                    0.5 * prm.alpha * slack.integral(problem, cand.pieces))
 
 
-def _safety_only(problem: Problem, rejected: list) -> tuple[cd.Candidate, Check, float] | None:
+def _safety_only(problem: Problem, rejected: list
+                 ) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """The cheapest candidate that keeps safety and the limits with the task ignored, or
     ``None``; the last resort before a plan is declared infeasible.
 
@@ -564,14 +566,13 @@ def _partial(problem: Problem, reason: str) -> Plan | None:
         pe, ve = last.position(last.t1), last.velocity(last.t1)
         arcs = (*arcs, Coast._fast(last.t1, problem.tf, pe, ve))
         pieces = pc.from_trajectory(sub.trajectory, problem.t0, problem.tf)
-        name = f"partial@{th - problem.t0:.3g}s:{sub.structure}"
-        cand = cd.Candidate(name, arcs, pieces, float(sub.energy), False)
+        cand = cd.Candidate(sub.structure, arcs, pieces, float(sub.energy), False)
         cost = 0.5 * prm.alpha * slack.integral(problem, pieces)
         return _finish(problem, cand, None, "partial",
                        f"{reason}, and no plan keeps safety and the limits over the whole "
                        f"horizon: this one keeps them over its first {th - problem.t0:.3g} s "
                        f"(to t = {th:.6g}, {sub.structure}, {sub.status}), then coasts",
-                       False, cost, safe_until=th)
+                       False, cost, safe_until=th, stretch_status=sub.status)
     return None
 
 
@@ -591,14 +592,14 @@ def _separating(problem: Problem, why: str) -> Plan | None:
     pieces = pc.from_trajectory(traj, problem.t0, problem.tf)
     energy = 0.5 * sep.magnitude ** 2 * sep.tau + float(rest.energy)
     t1 = problem.t0 + sep.tau
-    name = f"separating@{sep.tau:.3g}s:{rest.structure}"
-    cand = cd.Candidate(name, arcs, pieces, energy, False)
+    cand = cd.Candidate(rest.structure, arcs, pieces, energy, False)
     cost = 0.5 * problem.params.alpha * slack.integral(problem, pieces)
     return _finish(problem, cand, None, "separating",
                    f"{why}: pushed away from neighbours {offenders} with |u| = "
                    f"{sep.magnitude:.3g} for {sep.tau:.3g} s (at least 2R away at t = {t1:.6g}),"
-                   f" then {rest.structure} ({rest.status})", False, cost,
-                   safe_until=rest.safe_until, safe_from=t1)
+                   f" then {rest.description} ({rest.status})", False, cost,
+                   safe_until=rest.safe_until, safe_from=t1,
+                   stretch_status=rest.stretch_status or rest.status)
 
 
 def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:

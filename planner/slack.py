@@ -43,13 +43,14 @@ from dataclasses import replace
 import numpy as np
 
 from . import candidates as cd
-from .feasibility import Check, Problem, check, slack_integral
+from .feasibility import Problem, check, slack_integral
 from .plan_tolerances import (
     MIN_TOUCH_DELAY,
     SLACK_RECOVERY_FRACTIONS,
     SLACK_RELAX_STEPS,
     TASK_ATOL,
 )
+from .plans import ConstraintSummary
 from .touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
 
 __all__ = ["plan_slack", "integral", "recovery", "relaxed"]
@@ -71,7 +72,7 @@ def integral(problem: Problem, pieces) -> float:
 
 
 def recovery(problem: Problem, t_r: float, *, normals: dict | None = None,
-             search: bool = True) -> tuple[cd.Candidate, Check, float] | None:
+             search: bool = True) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """The touch-set plan with ``g <= 0`` required from ``t_r`` on; ``None`` if infeasible.
 
     Parameters
@@ -108,7 +109,7 @@ def _recovery(problem: Problem, t_r: float, normals, search: bool, seed=()):
 
 
 def relaxed(problem: Problem, delta: float, *, normals: dict | None = None,
-            search: bool = False) -> tuple[cd.Candidate, Check, float] | None:
+            search: bool = False) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """The touch-set plan for the task circle widened to ``D'^2 = D^2 + delta``.
 
     The widened task constraint ``|p - c|^2 - D'^2 <= 0`` is imposed over the whole horizon
@@ -177,7 +178,7 @@ def _total(r) -> float:
     return np.inf if r is None else r[0].energy + r[2]
 
 
-def plan_slack(problem: Problem) -> tuple[cd.Candidate, Check, float] | None:
+def plan_slack(problem: Problem) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """Cheapest recovery plan (energy + slack cost), or ``None`` if none keeps safety.
 
     The recovery time is scanned over :data:`~planner.plan_tolerances.

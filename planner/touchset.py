@@ -42,7 +42,7 @@ from primitives.tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL
 
 from . import pieces as pc
 from . import touch
-from .feasibility import Check, Problem, check
+from .feasibility import Problem, check
 from .plan_tolerances import (
     CONTROL_KNOTS,
     DIP_SAMPLES,
@@ -63,6 +63,7 @@ from .plan_tolerances import (
     TOUCH_MAX_ROUNDS,
     TOUCH_TIME_ATOL,
 )
+from .plans import ConstraintSummary
 
 __all__ = ["Point", "TouchSet", "SEED_KINDS", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
            "search_sides", "solve_points", "terminal_points"]
@@ -112,7 +113,7 @@ class TouchSet:
     pieces : Pieces
     arcs : tuple of Cubic
     energy : float
-    check : Check
+    check : ConstraintSummary
         Exact constraint values of the final plan (the task only from ``task_from`` on).
     points : tuple of Point
         The active points.
@@ -130,7 +131,7 @@ class TouchSet:
     pieces: pc.Pieces
     arcs: tuple[Cubic, ...]
     energy: float
-    check: Check
+    check: ConstraintSummary
     points: tuple[Point, ...]
     feasible: bool
     certified: bool
@@ -583,14 +584,14 @@ def terminal_points(problem: Problem) -> tuple[Point, ...]:
     return (Point(kind, problem.tf),)
 
 
-def _violations(problem: Problem, chk: Check, use_safety: bool, use_task: bool = True):
+def _violations(problem: Problem, chk: ConstraintSummary, use_safety: bool, use_task: bool = True):
     """The worst violated constraints of a plan: (kind, time, neighbour)."""
     out = []
     prm = problem.params
     if use_task and chk.task > TASK_ATOL:
         out.append(("task", chk.task_time, -1))
     if use_safety and chk.safety < -SAFETY_ATOL:
-        out.append(("safety", chk.safety_time, chk.neighbour))
+        out.append(("safety", chk.safety_time, chk.safety_neighbour))
     if prm.v_max is not None and not chk.speed_ok:
         out.append(("speed", chk.speed_time, -1))
     if prm.u_max is not None and not chk.control_ok:
@@ -901,7 +902,7 @@ def _cheaper(best: TouchSet | None, ts: TouchSet) -> TouchSet:
     return best
 
 
-def _overshoot(problem: Problem, chk: Check, use_safety: bool) -> float:
+def _overshoot(problem: Problem, chk: ConstraintSummary, use_safety: bool) -> float:
     """Largest relative violation of the circle constraints (task and safety)."""
     prm = problem.params
     over = max(chk.task, 0.0) / prm.D**2

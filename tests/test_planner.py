@@ -264,7 +264,9 @@ def test_boxed_in_boid_gets_a_plan_safe_over_the_longest_stretch_that_has_one(x0
               neighbours=[nb])
     assert pl.status == "partial" and not pl.ok, pl.message
     assert pl.safe_until == pytest.approx(expect)
-    assert pl.structure.startswith(f"partial@{expect:g}s:")
+    # the structure in fields: the first stretch's own structure and status
+    assert pl.stretch_status in ("optimal", "slack") and "@" not in pl.structure
+    assert pl.description == f"partial@{expect:g}s:{pl.structure}"
     assert f"first {expect:g} s" in pl.message
     assert pl.trajectory.t0 == 0.0 and pl.trajectory.t1 == pytest.approx(2.0)
     # safe and within the limits up to safe_until (exact closest approach), not after
@@ -306,7 +308,9 @@ def test_boid_in_contact_is_pushed_apart_then_plans_safely(gap, closing, tau):
     nb = Trajectory([Coast(0.0, 2.0, np.array([gap, 0.0]), np.array([-closing, 0.0]))])
     pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_SEPARATE, neighbours=[nb])
     assert pl.status == "separating" and not pl.ok, pl.message
-    assert pl.structure.startswith(f"separating@{tau:g}s:")
+    assert pl.stretch_status in ("optimal", "slack", "partial") and "@" not in pl.structure
+    assert pl.description.startswith(f"separating@{tau:g}s:")
+    assert pl.description.endswith(pl.structure)
     assert pl.safe_from == pytest.approx(tau) and pl.safe_until == pytest.approx(2.0)
     a = 2.0 * (0.505 - gap + closing * tau) / tau**2
     push = np.linspace(0.0, tau, 9)[:-1]

@@ -24,6 +24,7 @@ from planner import pieces as pc
 from planner.batched import plan_many
 from planner.hybrid import plan, prepare
 from planner.params import Params
+from planner.plans import ConstraintSummary
 from primitives import Cubic, Trajectory, kernels, mean_trajectory
 from primitives import polynomial as poly
 
@@ -70,7 +71,7 @@ def _problems(seed: int, d: int = 2):
     return one, two
 
 
-def _same_check(a: fe.Check, b: fe.Check, tol: float | None = 1e-9) -> None:
+def _same_check(a: ConstraintSummary, b: ConstraintSummary, tol: float | None = 1e-9) -> None:
     """Same decisions, and (unless ``tol`` is ``None``) the same values."""
     assert (a.task_ok, a.safety_ok, a.speed_ok, a.control_ok) == \
         (b.task_ok, b.safety_ok, b.speed_ok, b.control_ok)
@@ -103,7 +104,7 @@ def test_one_piece_checks_equal_the_general_grid(seed, d):
         assert bound_a.feasible == exact_a.feasible
         assert bound_a.task_ok == exact_a.task_ok and bound_a.safety_ok == exact_a.safety_ok
         if not exact_a.safety_ok:
-            assert bound_a.neighbour == exact_a.neighbour
+            assert bound_a.safety_neighbour == exact_a.safety_neighbour
 
 
 @settings(max_examples=25)
@@ -149,7 +150,7 @@ def test_summary_brackets_dense_samples(seed):
     assert g.max() - 1e-12 <= chk.task <= g.max() + tol
     assert margins.min() - tol <= chk.safety <= margins.min() + 1e-12
     j = int(np.unravel_index(margins.argmin(), margins.shape)[0])
-    assert chk.neighbour == j or margins[chk.neighbour].min() <= margins.min() + tol
+    assert chk.safety_neighbour == j or margins[chk.safety_neighbour].min() <= margins.min() + tol
     for got, ref in ((chk.speed, np.linalg.norm(v, axis=1)), (chk.control,
                                                               np.linalg.norm(u, axis=1))):
         assert ref.max() - 1e-12 <= got <= ref.max() + tol

@@ -91,3 +91,11 @@ def test_flocking_radius_below_2r_is_kept_by_a_surrounded_boid():
     centre = nbs.mean(axis=0)
     assert np.sum((boid - centre) ** 2) - D**2 < 0.0
     assert np.min(np.sum((nbs - boid) ** 2, axis=1)) - 4.0 * R**2 >= 0.0
+
+
+def test_docstring_examples():
+    import doctest
+
+    import planner.params
+    result = doctest.testmod(planner.params)
+    assert result.attempted >= 2 and result.failed == 0

@@ -140,7 +140,7 @@ def test_points_outside_the_horizon_are_dropped():
 @pytest.mark.parametrize(("hint", "exc", "pattern"), [
     ((0.5,), TypeError, r"hint\[0\] must be a planner.touchset.Point, got float"),
     ((Point("terminal", 0.5),), ValueError, r"hint\[0\].kind must be one of"),
-    ((Point("task", float("nan")),), ValueError, r"hint\[0\].time must be finite"),
+    ((Point("task", float("nan")),), ValueError, r"hint\[0\].time must be a finite number"),
     ((Point("task", 0.5), Point("safety", 0.5, 3, np.array([1.0, 0.0]))), ValueError,
      r"hint\[1\].neighbour must index one of the 1 neighbours, got 3"),
     ((Point("safety", 0.5, 0, np.zeros(2)),), ValueError, r"hint\[0\].normal must be a non-zero"),
