@@ -143,10 +143,10 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
     """
     if not isinstance(params, Params):
         raise TypeError(f"params must be a planner.Params, got {type(params).__name__}")
-    p0 = finite_array("p0", p0, ndim=1)
+    p0 = finite_array("p0", p0, ndim=1, wanted="(d,) with d >= 1")
     d = p0.shape[0]
     if d < 1:
-        raise ValueError(f"p0 must have at least one coordinate, got shape {p0.shape}")
+        raise ValueError(f"p0 must have shape (d,) with d >= 1, got shape {p0.shape}")
     v0 = finite_array("v0", v0, shape=(d,))
     t0 = finite_scalar("t0", t0)
     T = params.horizon if horizon is None else positive_scalar("horizon", horizon)

@@ -204,7 +204,8 @@ def _real_array(name: str, value, copy: bool) -> np.ndarray:
 
 
 def finite_array(name: str, value, *, ndim: int | None = None, last: int | None = None,
-                 shape: tuple[int, ...] | None = None) -> np.ndarray:
+                 shape: tuple[int, ...] | None = None, wanted: str | None = None
+                 ) -> np.ndarray:
     """Return a float64 copy of ``value``, checked for finiteness and shape.
 
     Parameters
@@ -218,6 +219,9 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
         Required length of the last axis.
     shape : tuple of int, optional
         Required shape.
+    wanted : str, optional
+        How the messages spell the required shape (e.g. ``"(d,) with d >= 1"``); by
+        default it is made from ``ndim``, ``last`` or ``shape``.
 
     Examples
     --------
@@ -228,11 +232,11 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
     """
     arr = _real_array(name, value, copy=True)
     if ndim is not None and arr.ndim != ndim:
-        raise _shape_error(name, _axes(ndim), arr.shape)
+        raise _shape_error(name, wanted or _axes(ndim), arr.shape)
     if last is not None and (arr.ndim == 0 or arr.shape[-1] != last):
-        raise _shape_error(name, f"(..., {last})", arr.shape)
+        raise _shape_error(name, wanted or f"(..., {last})", arr.shape)
     if shape is not None and arr.shape != tuple(shape):
-        raise _shape_error(name, str(tuple(shape)), arr.shape)
+        raise _shape_error(name, wanted or str(tuple(shape)), arr.shape)
     if not _all_finite(arr):
         raise _finite_error(name, arr)
     return arr

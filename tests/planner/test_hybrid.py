@@ -26,3 +26,19 @@ def test_neighbours_not_iterable_is_a_type_error_naming_it():
     prm = Params(R=0.1, D=1.0)
     with pytest.raises(TypeError, match="^neighbours must be a sequence of Trajectory .*got int"):
         plan(np.zeros(2), np.zeros(2), t0=0.0, centre=_centre(), params=prm, neighbours=3)
+
+
+@pytest.mark.parametrize("p0", [np.zeros(0), np.zeros((2, 2)), 1.0])
+def test_state_shape_wording(p0):
+    prm = Params(R=0.1, D=1.0)
+    with pytest.raises(ValueError, match=r"^p0 must have shape \(d,\) with d >= 1, got shape"):
+        plan(p0, np.zeros(2), t0=0.0, centre=_centre(), params=prm)
+
+
+def test_plain_numbers_in_messages():
+    prm = Params(R=0.1, D=1.0)
+    with pytest.raises(ValueError, match=r"^t0 must be a finite number, got nan$"):
+        plan(np.zeros(2), np.zeros(2), t0=np.float64("nan"), centre=_centre(), params=prm)
+    with pytest.raises(ValueError, match=r"^horizon must be > 0, got -2\.0$"):
+        plan(np.zeros(2), np.zeros(2), t0=0.0, centre=_centre(), params=prm,
+             horizon=np.float64(-2.0))
