@@ -17,6 +17,7 @@ not an integer array          ``{name} must be an integer array, got dtype {dtyp
 wrong shape                   ``{name} must have shape {wanted}, got shape {shape}``, e.g.
                               ``positions must have shape (N, d), got shape (6,)``
 not finite (array)            ``{name} must be finite, got non-finite entries in rows [...]``
+                              (``indices [...]`` for a 1-D array)
 index out of range            ``{name} must hold indices in [0, n), got range [lo, hi]``
 own index listed              ``{name} must not list a boid as its own neighbour, got rows
                               [...]``
@@ -64,7 +65,7 @@ def _plain(value):
     """``value`` with NumPy scalars (also inside lists and tuples) as Python numbers."""
     if isinstance(value, np.generic):
         return value.item()
-    if isinstance(value, list | tuple) and len(value) <= 2 * _LISTED:
+    if type(value) in (list, tuple) and len(value) <= 2 * _LISTED:
         return type(value)(_plain(x) for x in value)
     return value
 
