@@ -30,10 +30,10 @@ def check(case: PlanningCase) -> Outcome:
     for t, jump, kind, _on in junction_report(plan.trajectory, centre, case.params["D"]):
         if jump > tol:
             return failed(f"control jumps by {jump:.3g} at t={t:.4g} into a {kind} arc "
-                          f"(plan {plan.structure}, kinds {plan.kinds})", time=t, jump=jump,
-                          kinds=list(plan.kinds), structure=plan.structure,
+                          f"(plan {plan.description}, kinds {plan.kinds})", time=t, jump=jump,
+                          kinds=list(plan.kinds), structure=plan.description,
                           energy=plan.energy, certified=plan.certified)
-    return passed(f"{len(plan.junctions)} junctions continuous ({plan.structure})")
+    return passed(f"{len(plan.junctions)} junctions continuous ({plan.description})")
 
 
 CLAIM = Claim(name="Corollary 1", paper=PAPER, statement=STATEMENT, check=check,

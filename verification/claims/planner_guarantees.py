@@ -92,7 +92,7 @@ def check_feasible(case: PlanningCase) -> Outcome:
     margin, t_m, j = _others_margin(plan, case)
     if margin < -SAFETY_ATOL:
         return failed(f"safety violated: |p - p_j|^2 - 4R^2 = {margin:.3g} at t={t_m:.4g} "
-                      f"(neighbour {j}, {plan.structure})", margin=margin, time=t_m)
+                      f"(neighbour {j}, {plan.description})", margin=margin, time=t_m)
     vmax = prm.get("v_max")
     smax = pex.speed_extrema(tr)[1]
     if vmax is not None and smax.value > vmax * (1 + LIMIT_RTOL) + 1e-12:
@@ -105,8 +105,8 @@ def check_feasible(case: PlanningCase) -> Outcome:
     g = largest_g(tr, [CentreSegment(plan.t0, plan.tf, centre)], prm["D"])
     if plan.status == "optimal" and g.value > FEASIBILITY_ATOL:
         return failed(f"task violated by an 'optimal' plan: g = {g.value:.3g} at "
-                      f"t={g.time:.4g} ({plan.structure})", g=g.value, time=g.time)
-    return passed(f"{plan.status} {plan.structure}")
+                      f"t={g.time:.4g} ({plan.description})", g=g.value, time=g.time)
+    return passed(f"{plan.status} {plan.description}")
 
 
 def check_summary(case: PlanningCase) -> Outcome:
@@ -124,7 +124,7 @@ def check_summary(case: PlanningCase) -> Outcome:
     if case.others and abs(mc.safety - margin) > 1e-6 * (1 + abs(margin)):
         return failed(f"reported safety margin {mc.safety:.6g} (at t={mc.safety_time}) "
                       f"differs from the exact {margin:.6g} (at t={t_m:.4g}; "
-                      f"{plan.status} {plan.structure})", reported=mc.safety, exact=margin,
+                      f"{plan.status} {plan.description})", reported=mc.safety, exact=margin,
                       exact_time=t_m)
     return passed()
 
@@ -136,7 +136,7 @@ def check_safe(case: PlanningCase) -> Outcome:
     margin, t_m, j = _others_margin(plan, case)
     if margin < -SAFETY_ATOL:
         return failed(f"|p - p_j|^2 - 4R^2 = {margin:.3g} at t={t_m:.4g} (neighbour {j}, "
-                      f"{plan.status} {plan.structure})", margin=margin, time=t_m)
+                      f"{plan.status} {plan.description})", margin=margin, time=t_m)
     return passed(f"margin {margin:.3g}")
 
 
@@ -150,7 +150,7 @@ def _compare(case: PlanningCase, plan):
 def check_certified(case: PlanningCase) -> Outcome:
     plan = plan_case(case)
     if plan.status != "optimal" or not plan.certified:
-        return undecided(f"not certified ({plan.status} {plan.structure})")
+        return undecided(f"not certified ({plan.status} {plan.description})")
     if plan.energy == 0.0:
         return passed("coast")  # zero energy: nothing can be cheaper
     orc = _compare(case, plan)
@@ -159,26 +159,26 @@ def check_certified(case: PlanningCase) -> Outcome:
     e_o, e_p = orc.energy, plan.energy
     tol = ORACLE_RTOL * max(e_p, e_o) + ORACLE_ATOL + 3 * orc.error
     if abs(e_p - e_o) > tol:
-        return failed(f"certified {plan.structure} energy {e_p:.6g} vs oracle {e_o:.6g} "
+        return failed(f"certified {plan.description} energy {e_p:.6g} vs oracle {e_o:.6g} "
                       f"(+- {tol:.2g})", energy=e_p, oracle=e_o, error=orc.error,
-                      structure=plan.structure)
-    return passed(f"{plan.structure}: {e_p:.5g} vs {e_o:.5g}")
+                      structure=plan.description)
+    return passed(f"{plan.description}: {e_p:.5g} vs {e_o:.5g}")
 
 
 def check_uncertified(case: PlanningCase) -> Outcome:
     plan = plan_case(case)
     if plan.status != "optimal" or plan.certified:
-        return undecided(f"certified or not optimal ({plan.status} {plan.structure})")
+        return undecided(f"certified or not optimal ({plan.status} {plan.description})")
     orc = _compare(case, plan)
     if orc is None:
         return undecided("the oracle did not converge")
     e_o, e_p = orc.energy, plan.energy
     tol = ORACLE_RTOL * e_o + ORACLE_ATOL + 3 * orc.error
     if e_p > e_o + tol:
-        return failed(f"{plan.structure} energy {e_p:.6g} exceeds the oracle's {e_o:.6g} by "
+        return failed(f"{plan.description} energy {e_p:.6g} exceeds the oracle's {e_o:.6g} by "
                       f"{(e_p - e_o) / max(e_o, 1e-300):.1%}", energy=e_p, oracle=e_o,
-                      error=orc.error, structure=plan.structure, kinds=list(plan.kinds))
-    return passed(f"{plan.structure}: {e_p:.5g} vs {e_o:.5g}")
+                      error=orc.error, structure=plan.description, kinds=list(plan.kinds))
+    return passed(f"{plan.description}: {e_p:.5g} vs {e_o:.5g}")
 
 
 FEASIBLE = Claim(name="Planner: plans are feasible", paper="Library guarantee "

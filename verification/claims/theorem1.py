@@ -38,12 +38,12 @@ def check(case: PlanningCase) -> Outcome:
         if kind in TRACKING or on:
             entries += 1
             if jump > tol:
-                return failed(f"the plan ({plan.structure}) enters a constrained arc at "
+                return failed(f"the plan ({plan.description}) enters a constrained arc at "
                               f"t1={t:.4g} with a control jump {jump:.3g} > {tol:.2g}",
-                              time=t, jump=jump, kind=kind, structure=plan.structure)
+                              time=t, jump=jump, kind=kind, structure=plan.description)
     if not entries:
-        return undecided(f"no constrained junction in the plan ({plan.structure})")
-    return passed(f"{entries} constrained junctions, continuous ({plan.structure})")
+        return undecided(f"no constrained junction in the plan ({plan.description})")
+    return passed(f"{entries} constrained junctions, continuous ({plan.description})")
 
 
 SYMBOLIC_STATEMENT = (
