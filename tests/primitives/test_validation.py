@@ -159,3 +159,18 @@ def test_step_speed_message_is_plain():
     p = np.zeros((3, 2))
     text = _message(zoh_step, p, [[0, 0], [3, 0], [0, 0]], p, 0.1, v_max=2.0)
     assert text.endswith("got |v_1|=3.0") and "np." not in text
+
+
+def test_no_other_validation_helpers_are_left():
+    import importlib
+
+    import planner.metrics
+    import planner.neighbourhoods
+
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("planner.baselines._validation")
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("primitives._validate")
+    for name in ("_positions", "_count", "_neighbour_array"):
+        assert not hasattr(planner.neighbourhoods, name)
+    assert not hasattr(planner.metrics, "_states")
