@@ -162,15 +162,14 @@ def test_step_speed_message_is_plain():
 
 
 def test_no_other_validation_helpers_are_left():
-    import importlib
+    import pathlib
 
     import planner.metrics
     import planner.neighbourhoods
 
-    with pytest.raises(ModuleNotFoundError):
-        importlib.import_module("planner.baselines._validation")
-    with pytest.raises(ModuleNotFoundError):
-        importlib.import_module("primitives._validate")
+    root = pathlib.Path(V.__file__).resolve().parents[1]
+    assert not (root / "planner" / "baselines" / "_validation.py").exists()
+    assert not (root / "primitives" / "_validate.py").exists()
     for name in ("_positions", "_count", "_neighbour_array"):
         assert not hasattr(planner.neighbourhoods, name)
     assert not hasattr(planner.metrics, "_states")
