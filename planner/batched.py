@@ -26,8 +26,8 @@ import numpy as np
 
 from primitives import kernels
 from primitives import pieces as pc
-from primitives._validate import finite_array
 from primitives.arcs import Cubic
+from primitives.validation import finite_array
 
 from . import candidates as cd
 from .feasibility import check_many

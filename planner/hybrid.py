@@ -35,14 +35,14 @@ from dataclasses import replace
 import numpy as np
 
 from primitives import pieces as pc
-from primitives._validate import finite_array, finite_scalar, positive_scalar
 from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
+from primitives.validation import describe, finite_array, finite_scalar, positive_scalar
 
 from . import candidates as cd
 from . import separation, slack
 from .drop_search import drop_search, seed_normals
-from .feasibility import Check, Problem, check, summary_of
+from .feasibility import Problem, check, summary_of
 from .params import Params
 from .plan_tolerances import (
     COINCIDENT_ATOL,
@@ -53,7 +53,7 @@ from .plan_tolerances import (
     TANGENT_RTOL,
     TASK_ATOL,
 )
-from .plans import Plan
+from .plans import ConstraintSummary, Plan
 from .touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
 
 __all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
@@ -143,10 +143,10 @@ def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
     """
     if not isinstance(params, Params):
         raise TypeError(f"params must be a planner.Params, got {type(params).__name__}")
-    p0 = finite_array("p0", p0, ndim=1)
+    p0 = finite_array("p0", p0, ndim=1, wanted="(d,) with d >= 1")
     d = p0.shape[0]
     if d < 1:
-        raise ValueError(f"p0 must have at least one coordinate, got shape {p0.shape}")
+        raise ValueError(f"p0 must have shape (d,) with d >= 1, got shape {p0.shape}")
     v0 = finite_array("v0", v0, shape=(d,))
     t0 = finite_scalar("t0", t0)
     T = params.horizon if horizon is None else positive_scalar("horizon", horizon)
@@ -162,9 +162,16 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     horizon (the rest: the predictions, the terminal state, coincident neighbours)."""
     d = p0.shape[0]
     parts = [_part(0, centre, d)]
-    if isinstance(neighbours, Trajectory) or not isinstance(neighbours, Sequence | tuple):
-        neighbours = tuple(neighbours) if not isinstance(neighbours, Trajectory) else (
-            neighbours,)
+    if neighbours is None:
+        neighbours = ()
+    elif isinstance(neighbours, Trajectory):
+        neighbours = (neighbours,)
+    elif not isinstance(neighbours, Sequence | tuple):
+        try:
+            neighbours = tuple(neighbours)
+        except TypeError as exc:
+            raise TypeError(f"neighbours must be a sequence of Trajectory (or None), got "
+                            f"{type(neighbours).__name__}") from exc
     for j, traj in enumerate(neighbours, 1):
         parts.append(_part(j, traj, d))
     term = None
@@ -199,8 +206,9 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
         Predicted neighbourhood centre ``c_i(t)``, polynomial, starting at or before ``t0``;
         coasted past its end when it is shorter than the horizon.
     params : Params
-    neighbours : sequence of Trajectory
-        Predicted neighbours for the safety constraint ``|p_j - p_i| >= 2R`` (same rules).
+    neighbours : sequence of Trajectory, or None
+        Predicted neighbours for the safety constraint ``|p_j - p_i| >= 2R`` (same rules);
+        ``None`` or empty: no neighbours.
     horizon : float, optional
         ``tf - t0`` (default ``params.horizon``).
     terminal : (p_f, v_f), optional
@@ -262,7 +270,7 @@ def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
         if p.kind == "safety":
             if not (isinstance(p.neighbour, (int, np.integer)) and 0 <= p.neighbour < J):
                 raise ValueError(f"hint[{k}].neighbour must index one of the {J} neighbours, "
-                                 f"got {p.neighbour!r}")
+                                 f"got {describe(p.neighbour)}")
             n = finite_array(f"hint[{k}].normal", p.normal, shape=(d,))
             size = float(np.linalg.norm(n))
             if not size > 0.0:
@@ -274,16 +282,17 @@ def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
     return tuple(sorted(out, key=lambda p: p.time))
 
 
-def _finish(problem: Problem, cand: cd.Candidate, chk: Check | None, status: str,
+def _finish(problem: Problem, cand: cd.Candidate, chk: ConstraintSummary | None, status: str,
             message: str, certified: bool, slack_cost: float = 0.0,
-            safe_until: float | None = None, safe_from: float | None = None) -> Plan:
+            safe_until: float | None = None, safe_from: float | None = None,
+            stretch_status: str | None = None) -> Plan:
     if status != "infeasible":
         safe_until = problem.tf if safe_until is None else safe_until
         safe_from = problem.t0 if safe_from is None else safe_from
     return Plan(cand.trajectory(), float(cand.energy), float(slack_cost), status, message,
                 summary_of(problem, cand.pieces, chk), certified, cand.structure,
                 None if safe_until is None else float(safe_until),
-                None if safe_from is None else float(safe_from), cand.points)
+                None if safe_from is None else float(safe_from), cand.points, stretch_status)
 
 
 def _initial_state(problem: Problem) -> tuple[float, float, bool, bool]:
@@ -334,16 +343,16 @@ def _deep(problem: Problem, point: Point) -> bool:
 
 def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
                      local_search: bool = True
-                     ) -> tuple[list[tuple[cd.Candidate, Check]], list]:
+                     ) -> tuple[list[tuple[cd.Candidate, ConstraintSummary]], list]:
     """Feasible hard candidates (cheapest first) and the infeasible ones with their checks
     (the check is ``None`` for a coast known infeasible from its end point when the
     terminal touch won: it was not needed). ``hint``: points (:func:`hint_points`) to start
     the touch-set search from; ``local_search``: run the drop search on the cheapest touch-set
     plan with safety points; see :func:`solve_problem`."""
-    feasible: list[tuple[cd.Candidate, Check]] = []
-    rejected: list[tuple[cd.Candidate, Check]] = []
+    feasible: list[tuple[cd.Candidate, ConstraintSummary]] = []
+    rejected: list[tuple[cd.Candidate, ConstraintSummary]] = []
 
-    def consider(cand: cd.Candidate | None, chk: Check | None = None) -> bool:
+    def consider(cand: cd.Candidate | None, chk: ConstraintSummary | None = None) -> bool:
         if cand is None:
             return False
         if chk is None:
@@ -387,7 +396,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
     if ts.feasible and ts.certified:
         return feasible, rejected
     binding = {p.neighbour for p in ts.points if p.kind == "safety"}
-    binding |= {chk.neighbour for _, chk in rejected if not chk.safety_ok}
+    binding |= {chk.safety_neighbour for _, chk in rejected if not chk.safety_ok}
     flipped = {p.neighbour: -p.normal for p in ts.points
                if p.kind == "safety" and (not ts.feasible or _deep(problem, p))}
     if flipped:
@@ -497,7 +506,8 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
                    0.5 * prm.alpha * slack.integral(problem, cand.pieces))
 
 
-def _safety_only(problem: Problem, rejected: list) -> tuple[cd.Candidate, Check, float] | None:
+def _safety_only(problem: Problem, rejected: list
+                 ) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """The cheapest candidate that keeps safety and the limits with the task ignored, or
     ``None``; the last resort before a plan is declared infeasible.
 
@@ -556,14 +566,13 @@ def _partial(problem: Problem, reason: str) -> Plan | None:
         pe, ve = last.position(last.t1), last.velocity(last.t1)
         arcs = (*arcs, Coast._fast(last.t1, problem.tf, pe, ve))
         pieces = pc.from_trajectory(sub.trajectory, problem.t0, problem.tf)
-        name = f"partial@{th - problem.t0:.3g}s:{sub.structure}"
-        cand = cd.Candidate(name, arcs, pieces, float(sub.energy), False)
+        cand = cd.Candidate(sub.structure, arcs, pieces, float(sub.energy), False)
         cost = 0.5 * prm.alpha * slack.integral(problem, pieces)
         return _finish(problem, cand, None, "partial",
                        f"{reason}, and no plan keeps safety and the limits over the whole "
                        f"horizon: this one keeps them over its first {th - problem.t0:.3g} s "
                        f"(to t = {th:.6g}, {sub.structure}, {sub.status}), then coasts",
-                       False, cost, safe_until=th)
+                       False, cost, safe_until=th, stretch_status=sub.status)
     return None
 
 
@@ -583,14 +592,14 @@ def _separating(problem: Problem, why: str) -> Plan | None:
     pieces = pc.from_trajectory(traj, problem.t0, problem.tf)
     energy = 0.5 * sep.magnitude ** 2 * sep.tau + float(rest.energy)
     t1 = problem.t0 + sep.tau
-    name = f"separating@{sep.tau:.3g}s:{rest.structure}"
-    cand = cd.Candidate(name, arcs, pieces, energy, False)
+    cand = cd.Candidate(rest.structure, arcs, pieces, energy, False)
     cost = 0.5 * problem.params.alpha * slack.integral(problem, pieces)
     return _finish(problem, cand, None, "separating",
                    f"{why}: pushed away from neighbours {offenders} with |u| = "
                    f"{sep.magnitude:.3g} for {sep.tau:.3g} s (at least 2R away at t = {t1:.6g}),"
-                   f" then {rest.structure} ({rest.status})", False, cost,
-                   safe_until=rest.safe_until, safe_from=t1)
+                   f" then {rest.description} ({rest.status})", False, cost,
+                   safe_until=rest.safe_until, safe_from=t1,
+                   stretch_status=rest.stretch_status or rest.status)
 
 
 def _least_unsafe(problem: Problem, rejected) -> cd.Candidate:

@@ -28,10 +28,10 @@ import numpy as np
 from . import kernels
 from . import pieces as pc
 from . import polynomial as poly
-from ._validate import finite_array, finite_scalar, interval, positive_scalar
 from .arcs import Arc, Cubic, _cubic_coeffs, readonly
 from .tolerances import JUNCTION_FLAT_RTOL, JUNCTION_MERGE_RTOL, break_tol
 from .trajectory import Trajectory
+from .validation import finite_array, finite_scalar, interval, positive_scalar
 
 __all__ = [
     "TrackingEntry",

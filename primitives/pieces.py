@@ -45,6 +45,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .tolerances import break_tol
+from .validation import finite_array
 
 __all__ = [
     "Pieces",
@@ -145,8 +146,6 @@ def checked(breaks, coeffs, *, name: str = "pieces") -> Pieces:
     ...
     ValueError: pieces breaks must be strictly increasing, got [0.0, 0.0]
     """
-    from ._validate import finite_array
-
     b = finite_array(f"{name} breaks", breaks, ndim=1)
     c = finite_array(f"{name} coeffs", coeffs, ndim=3)
     if b.shape[0] < 2 or c.shape[0] != b.shape[0] - 1 or c.shape[1] < 1:

@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from planner import Params, plan
+from planner.plan_tolerances import SAFETY_ATOL
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import FEASIBILITY_ATOL
 from primitives.trajectory import Trajectory
 from verification import exact, oracle
 from verification.cases import load_data, pieces_trajectory
-from verification.tolerances import SAFETY_ATOL
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
