@@ -14,7 +14,7 @@ Three ratios, all measured in the same process one after the other:
 2. **One replan against one CBF-QP step**, at the same instants: ``CBFQP.solve`` on the whole
    flock state (per boid: the time divided by N) and on the boid with its k neighbours only
    (the smallest call, k + 1 QPs).
-3. **Batched planning**: :func:`planner.batched.plan_many` against N separate
+3. **Batched planning**: :func:`planner.many.plan_many` against N separate
    :func:`planner.hybrid.plan` calls on the problems of one planning instant (every boid at
    t = 0 against its neighbours' coasting predictions, recorded from the loop), checking
    that both return the same plans.
@@ -40,9 +40,9 @@ from benchmarks._common import best_time, parser
 from benchmarks.scenarios import scenario_config
 from planner import FlockConfig, simulate
 from planner.baselines import CBFQP
-from planner.batched import plan_many
+from planner.flock.neighbourhoods import knn
 from planner.hybrid import plan
-from planner.neighbourhoods import knn
+from planner.many import plan_many
 from primitives.arcs import Coast
 from primitives.trajectory import Trajectory
 from verification import oracle
@@ -179,7 +179,7 @@ def time_replans(problems: Sequence[Problem], result, config: FlockConfig, *,
 
 
 def time_batched(problems: Sequence[Problem], params, *, repeat: int) -> dict:
-    """:func:`planner.batched.plan_many` against one :func:`planner.hybrid.plan` per boid.
+    """:func:`planner.many.plan_many` against one :func:`planner.hybrid.plan` per boid.
 
     All problems must share ``t0`` and ``horizon``.
 
@@ -338,7 +338,7 @@ def render_speed(speed: dict) -> list[str]:
         "constraints at its nodes only (a relaxation between nodes) and, with neighbours, "
         "returns a local optimum, so a negative gap does not by itself mean the planner is "
         "suboptimal.", "",
-        "Batched planning (`planner.batched.plan_many`) against one `planner.hybrid.plan` "
+        "Batched planning (`planner.many.plan_many`) against one `planner.hybrid.plan` "
         "call per boid, on the problems of one planning instant:", "",
         "| problems | N | plan_many [s] | N separate calls [s] | speed-up | same plans | "
         "winning structures |", "|---|---|---|---|---|---|---|"]

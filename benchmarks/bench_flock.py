@@ -37,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from benchmarks._common import TimedPlanner, machine_line, markdown_table, parser
-from planner.flock import FlockConfig, HybridPlanner, simulate
+from planner import FlockConfig, HybridPlanner
+from planner.flock.loop import simulate
 from planner.metrics import compute_metrics
 from primitives import Cubic, Trajectory
 

@@ -11,7 +11,7 @@ neighbours are at least ``2R`` away. Reported, all measured in this one run:
   exact check, :func:`planner.touchset.solve_points`) against the oracle;
 * the oracle (:mod:`verification.oracle`, one grid, neighbours included, same constraints) on
   a subset of the same cases, and the per-case ratio oracle time / planner time;
-* :func:`planner.batched.plan_many` on all cases at once against one ``plan`` call per boid,
+* :func:`planner.many.plan_many` on all cases at once against one ``plan`` call per boid,
   and on the coast and terminal-touch cases alone;
 * the replan a quarter of the horizon later, from the state the first plan reaches then,
   against the same predictions: warm-started with the first plan's touch points
@@ -34,9 +34,9 @@ from collections import defaultdict
 import numpy as np
 
 from benchmarks._common import machine_line, parser
-from planner import touch
-from planner.batched import plan_many
+from planner import dual
 from planner.hybrid import plan, prepare
+from planner.many import plan_many
 from planner.params import Params
 from planner.touchset import solve_points
 from primitives import Cubic, Trajectory, mean_trajectory
@@ -79,13 +79,13 @@ def batched_against_single(cases, params):
         return [], 0.0, 0.0
     # Each timing starts from an empty Gram-matrix cache: the second run would otherwise
     # find the first one's finite problems there.
-    touch._gram.cache_clear()
+    dual._gram.cache_clear()
     t = time.perf_counter()
     many = plan_many(np.array([x[0] for x in cases]), np.array([x[1] for x in cases]),
                      t0=0.0, centres=[x[2] for x in cases], params=params,
                      neighbours=[x[3] for x in cases])
     t_many = time.perf_counter() - t
-    touch._gram.cache_clear()
+    dual._gram.cache_clear()
     t = time.perf_counter()
     for p0, v0, c, nb in cases:
         plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb)
@@ -123,7 +123,7 @@ def main(argv=None) -> int:
         q = plan(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb, local_search=False)
         plain_t.append(time.perf_counter() - t)
         plain_rel.append((pl.energy - q.energy) / max(q.energy, 1e-12))
-        touch._gram.cache_clear()  # the plans above solved these very points
+        dual._gram.cache_clear()  # the plans above solved these very points
         t = time.perf_counter()
         solve_points(prepare(p0, v0, t0=0.0, centre=c, params=params, neighbours=nb),
                      pl.touch_points)

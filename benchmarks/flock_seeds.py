@@ -27,7 +27,8 @@ import typing
 import numpy as np
 
 from benchmarks._common import markdown_table, parser, table_row
-from planner.flock import FlockConfig, simulate
+from planner import FlockConfig
+from planner.flock.loop import simulate
 
 __all__ = ["COLUMNS", "FIXED", "config", "row", "figures", "table", "main"]
 

@@ -38,10 +38,9 @@ import numpy as np
 
 from benchmarks._common import DOCS, cpu_time, machine_line, parser, record_flock
 from benchmarks.replan_gap import keep_call, transcription  # the same recording and oracle
-from planner import touch
-from planner.controllers import HybridPlanner
+from planner import FlockConfig, dual
 from planner.drop_search import seed_normals
-from planner.flock import FlockConfig
+from planner.flock.controllers import HybridPlanner
 from planner.hybrid import prepare
 from planner.touchset import plan_touch_set, solve_points
 
@@ -52,7 +51,7 @@ TARGET_N, TARGET_SECONDS, TARGET_WALL, CORES = 1000, 30.0, 60.0, 2
 
 
 def _cpu(f):
-    touch._gram.cache_clear()
+    dual._gram.cache_clear()
     return cpu_time(f)
 
 

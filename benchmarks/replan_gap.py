@@ -37,8 +37,8 @@ import pathlib
 import numpy as np
 
 from benchmarks._common import DOCS, cpu_time, parser, record_flock
-from planner.controllers import HybridPlanner
-from planner.flock import FlockConfig
+from planner import FlockConfig
+from planner.flock.controllers import HybridPlanner
 from verification import oracle
 
 __all__ = ["keep_call", "transcription", "run_case", "report", "main"]

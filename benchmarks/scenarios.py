@@ -18,7 +18,7 @@ import numpy as np
 
 from planner import FlockConfig, HybridPlanner
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds
-from planner.flock_config import GRID_JITTER, INITIAL_SPEED, grid_flock
+from planner.flock.config import GRID_JITTER, INITIAL_SPEED, grid_flock
 
 __all__ = [
     "R",

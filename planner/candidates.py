@@ -23,14 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.problem import Problem
 from primitives import kernels
 from primitives import pieces as pc
 from primitives.arcs import Arc, Coast, Cubic, PolynomialArc
 from primitives.junctions import tracking_entries
 from primitives.tracking import SafetyTracking, TaskTracking
 from primitives.trajectory import Trajectory
-
-from .feasibility import Problem
 
 __all__ = ["Candidate", "coast", "coast_end_offset", "terminal_touch", "boundary_bvp",
            "tracking"]

@@ -113,7 +113,7 @@ _ENTRY = re.compile(r"^(?P<names>[A-Za-z_][\w, ]*?)\s*:\s*(?P<type>.*)$")
 def field_docs() -> dict[str, tuple[str, str]]:
     """``{field: (type, description)}`` from the ``Parameters`` section of FlockConfig's
     docstring (numpydoc; ``"a, b : float"`` documents both), parsed once."""
-    from .flock_config import FlockConfig
+    from planner.flock.config import FlockConfig
 
     lines = inspect.cleandoc(FlockConfig.__doc__ or "").splitlines()
     out: dict[str, tuple[str, str]] = {}
@@ -173,7 +173,7 @@ def build_simulate_parser(prog: str = "cdflock simulate") -> argparse.ArgumentPa
     booleans are parsed by :func:`parse_bool`; ``initial`` is ``--initial FILE``
     (:func:`read_initial`).
     """
-    from .flock import FlockConfig
+    from planner import FlockConfig
 
     parser = argparse.ArgumentParser(
         prog=prog, description="Simulate a constraint-driven flock (default scenario when "
@@ -291,7 +291,7 @@ def config_from_args(args: argparse.Namespace):
     ``--initial FILE`` sets ``initial`` and, unless ``--n`` is given, ``n`` to the file's
     number of boids.
     """
-    from .flock import FlockConfig
+    from planner import FlockConfig
 
     changes = {f.name: getattr(args, f.name) for f in dataclasses.fields(FlockConfig)
                if f.name != "initial" and getattr(args, f.name, None) is not None}
@@ -316,7 +316,7 @@ def make_controller(name: str, config):
     """
     if name == "planner":
         return None
-    from .baselines import CBFQP, OlfatiSaber, Reynolds
+    from planner.baselines import CBFQP, OlfatiSaber, Reynolds
 
     table = {"reynolds": Reynolds, "olfati-saber": OlfatiSaber, "cbf-qp": CBFQP}
     if name not in table:
@@ -375,7 +375,7 @@ def _write_outputs(result, out: pathlib.Path, *, gif: bool) -> list[pathlib.Path
     written.append(metrics_path)
     result.save(out / "result")
     written += [out / "result.npz", out / "result.json"]
-    from . import plotting
+    from planner import plotting
 
     for name, draw in (("trajectories.png", plotting.plot_trajectories),
                        ("timeseries.png", plotting.plot_timeseries)):
@@ -403,7 +403,7 @@ def _report_md(config, result, rows, seconds: float, files) -> str:
 
 def simulate_main(argv: Sequence[str] | None = None) -> int:
     """``cdflock simulate``: run, summarise, and write the report when ``--out`` is given."""
-    from .flock import simulate
+    from planner.flock.loop import simulate
 
     parser = build_simulate_parser()
     args = parser.parse_args(argv)

@@ -18,8 +18,8 @@ neighbour whose point was removed is touched again, on the same side, wherever t
 iterate violates it. The search therefore stays among plans that pass every neighbour as
 the given plan does (a warm start's hinted sides hold), and moves only the touches.
 The cheapest exactly-feasible result replaces the plan when it saves more than
-:data:`~planner.plan_tolerances.DROP_RTOL`, and the search repeats from it, for at most
-:data:`~planner.plan_tolerances.DROP_PASSES` passes. Every result goes through the same
+:data:`~planner.tolerances.DROP_RTOL`, and the search repeats from it, for at most
+:data:`~planner.tolerances.DROP_PASSES` passes. Every result goes through the same
 exact check as any candidate, so the search changes the energy of a plan, never its
 feasibility.
 """
@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .feasibility import Problem
-from .plan_tolerances import DROP_PASSES, DROP_RTOL
-from .touchset import SEED_KINDS, Point, TouchSet, plan_touch_set
+from planner.problem import Problem
+from planner.tolerances import DROP_PASSES, DROP_RTOL
+from planner.touchset import SEED_KINDS, Point, TouchSet, plan_touch_set
 
 __all__ = ["drop_search", "seed_normals"]
 

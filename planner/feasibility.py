@@ -1,8 +1,7 @@
 """Exact continuous-time checks of a candidate plan against every constraint of Problem 1.
 
-A :class:`Problem` is the validated data of one replan -- the state at ``t0``, the horizon,
-the predicted centre and neighbours as aligned polynomial pieces, the parameters. It is
-built once per call of :func:`planner.plan`; :func:`check` then answers, for a candidate
+A :class:`~planner.problem.Problem` holds the validated data of one replan;
+:func:`check` answers, for a candidate
 given as polynomial pieces, the largest task value ``g = |p - c|^2 - D^2``, the smallest
 safety margin ``|p_j - p|^2 - 4R^2`` (and with whom), the largest speed and control, each
 with the time it happens. Values come from real polynomial roots on the merged breakpoints
@@ -19,105 +18,19 @@ from functools import lru_cache
 
 import numpy as np
 
+from planner.params import Params
+from planner.plans import ConstraintSummary
+from planner.problem import Problem
+from planner.tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
 from primitives import pieces as pc
 from primitives import polynomial as poly
 from primitives.bounds import grouped_max_lists, powers, upper_bounds
 
-from .params import Params
-from .plan_tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
-from .plans import ConstraintSummary
-
-__all__ = ["Problem", "check", "check_many", "summary_of", "slack_integral"]
+__all__ = ["check", "check_many", "summary_of", "slack_integral"]
 
 #: Row layouts of checks kept for reuse (one per grid shape, constraint set and parameters;
 #: every one-piece replan with the same horizon and neighbour count shares one).
 LAYOUT_CACHE: int = 256
-
-
-@dataclass(frozen=True, slots=True)
-class Problem:
-    """One replan's data (already validated; internal to the planner).
-
-    Attributes
-    ----------
-    t0, tf : float
-        The horizon.
-    p0, v0 : array, shape (d,)
-    centre : Pieces
-        Predicted centre on ``[t0, tf]``.
-    neighbours : tuple of Pieces
-        Predicted neighbours on ``[t0, tf]`` (a property: views of ``neighbour_grid``, made
-        on first use, since most replans never need them one by one).
-    params : Params
-    terminal : tuple of two arrays (d,), or None
-        Fixed terminal state ``(p_f, v_f)`` at ``tf``; ``(None, v_f)`` fixes the terminal
-        velocity alone.
-    grid : array, shape (G + 1,)
-        Union of the breakpoints of the centre and the neighbours.
-    centre_grid : array, shape (G, m + 1, d)
-        Centre re-expanded on ``grid``.
-    neighbour_grid : array, shape (J, G, m + 1, d)
-        Neighbours re-expanded on ``grid``.
-    refs : array, shape (1 + J, G, m + 1, d)
-        The centre and the neighbours stacked (``centre_grid`` and ``neighbour_grid`` are
-        views of it): every constraint of a candidate is computed against all of them at
-        once.
-    memo : dict
-        What is derived from the problem alone and reused, filled on first use (the
-        ``neighbours`` pieces, the references' squared distances from ``p0`` at ``t0``).
-    """
-
-    t0: float
-    tf: float
-    p0: np.ndarray
-    v0: np.ndarray
-    centre: pc.Pieces
-    params: Params
-    terminal: tuple[np.ndarray, np.ndarray] | None
-    grid: np.ndarray
-    centre_grid: np.ndarray
-    neighbour_grid: np.ndarray
-    refs: np.ndarray
-    memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
-
-    @classmethod
-    def build(cls, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, parts, params: Params,
-              terminal=None, names=None) -> Problem:
-        """Build from raw pieces ``parts = [centre, neighbour_0, ...]``, each
-        ``(breaks, coeffs)`` (cut to the horizon and coasted past their ends here)."""
-        grid, allc = pc.stack_on_grid(parts, t0, tf, names)
-        if allc.shape[2] < 4:
-            allc = pc.pad_degree(allc.reshape((-1,) + allc.shape[2:]), 4).reshape(
-                allc.shape[:2] + (4, allc.shape[3]))
-        cg, ng = allc[0], allc[1:]
-        return cls(t0, tf, p0, v0, pc.Pieces(grid, cg), params, terminal, grid, cg, ng, allc)
-
-    def restricted(self, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, *,
-                   keep: list[int] | None = None, terminal=None) -> Problem:
-        """The same predictions on ``[t0, tf]`` (inside this horizon) from the state
-        ``(p0, v0)``; with ``keep`` only those neighbours (indices into ``neighbours``)."""
-        rows = range(self.refs.shape[0]) if keep is None else [0] + [1 + j for j in keep]
-        parts = [(self.grid, self.refs[r]) for r in rows]
-        return Problem.build(t0, tf, p0, v0, parts, self.params, terminal)
-
-    @property
-    def neighbours(self) -> tuple[pc.Pieces, ...]:
-        out = self.memo.get("neighbours")
-        if out is None:
-            out = self.memo["neighbours"] = tuple(
-                [pc.Pieces(self.grid, x) for x in self.neighbour_grid])
-        return out
-
-    @property
-    def dim(self) -> int:
-        return int(self.p0.shape[0])
-
-    @property
-    def horizon(self) -> float:
-        return self.tf - self.t0
-
-    def centre_at(self, t: float, order: int = 0) -> np.ndarray:
-        return pc.evaluate(self.centre, t, order)
 
 
 def _plan_on_grid(problem: Problem, plan: pc.Pieces, extra=None):

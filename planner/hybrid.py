@@ -20,7 +20,7 @@ returns the cheapest feasible one as a :class:`~planner.plans.Plan`:
 The cheapest feasible candidate wins. Coasting, the terminal touch and a touch-set plan
 without safety points are optima of relaxations, so when one of them is feasible the plan is
 certified globally optimal. If no candidate is feasible, the task constraint is softened
-(:mod:`planner.slack`, status ``"slack"``); safety is never relaxed. When no plan keeps
+(:mod:`planner.recovery`, status ``"slack"``); safety is never relaxed. When no plan keeps
 safety over the whole horizon, the same search runs on the first half of the horizon, the
 first quarter, ... (status ``"partial"``: safe up to ``Plan.safe_until``, coasting after
 it), and the status is ``"infeasible"`` only when even the shortest stretch fails.
@@ -34,17 +34,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from primitives import pieces as pc
-from primitives.arcs import Coast, Cubic, PolynomialArc
-from primitives.trajectory import Trajectory
-from primitives.validation import describe, finite_array, finite_scalar, positive_scalar
-
-from . import candidates as cd
-from . import separation, slack
-from .drop_search import drop_search, seed_normals
-from .feasibility import Problem, check, summary_of
-from .params import Params
-from .plan_tolerances import (
+from planner import candidates as cd
+from planner import recovery, separation
+from planner.drop_search import drop_search, seed_normals
+from planner.feasibility import check, summary_of
+from planner.params import Params
+from planner.plans import ConstraintSummary, Plan
+from planner.problem import Problem
+from planner.tolerances import (
     COINCIDENT_ATOL,
     MAX_SIDE_FLIPS,
     MIN_TOUCH_DELAY,
@@ -53,8 +50,11 @@ from .plan_tolerances import (
     TANGENT_RTOL,
     TASK_ATOL,
 )
-from .plans import ConstraintSummary, Plan
-from .touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
+from planner.touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
+from primitives import pieces as pc
+from primitives.arcs import Coast, Cubic, PolynomialArc
+from primitives.trajectory import Trajectory
+from primitives.validation import describe, finite_array, finite_scalar, positive_scalar
 
 __all__ = ["HINT_KINDS", "hint_points", "plan", "prepare", "solve_problem"]
 
@@ -486,7 +486,7 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
         reason = "the boid is on the circle at t0 and moving outward"
     else:
         reason = f"g(t0) = {g0:.3g} > 0"
-    sp = slack.plan_slack(problem)
+    sp = recovery.plan_slack(problem)
     if sp is None:
         sp = _safety_only(problem, rejected)
     if sp is not None:
@@ -503,7 +503,7 @@ def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = Tr
                    f"{reason}, and no candidate keeps safety and the limits against the "
                    f"predictions ({cand.structure} is the one with the largest safety margin "
                    "that respects the limits)", False,
-                   0.5 * prm.alpha * slack.integral(problem, cand.pieces))
+                   0.5 * prm.alpha * recovery.integral(problem, cand.pieces))
 
 
 def _safety_only(problem: Problem, rejected: list
@@ -541,7 +541,7 @@ def _safety_only(problem: Problem, rejected: list
     cand, chk = best
     cand = cd.Candidate(f"safety-only:{cand.structure}", cand.arcs, cand.pieces, cand.energy,
                         False)
-    return cand, chk, 0.5 * prm.alpha * slack.integral(problem, cand.pieces)
+    return cand, chk, 0.5 * prm.alpha * recovery.integral(problem, cand.pieces)
 
 
 def _partial(problem: Problem, reason: str) -> Plan | None:
@@ -567,7 +567,7 @@ def _partial(problem: Problem, reason: str) -> Plan | None:
         arcs = (*arcs, Coast._fast(last.t1, problem.tf, pe, ve))
         pieces = pc.from_trajectory(sub.trajectory, problem.t0, problem.tf)
         cand = cd.Candidate(sub.structure, arcs, pieces, float(sub.energy), False)
-        cost = 0.5 * prm.alpha * slack.integral(problem, pieces)
+        cost = 0.5 * prm.alpha * recovery.integral(problem, pieces)
         return _finish(problem, cand, None, "partial",
                        f"{reason}, and no plan keeps safety and the limits over the whole "
                        f"horizon: this one keeps them over its first {th - problem.t0:.3g} s "
@@ -593,7 +593,7 @@ def _separating(problem: Problem, why: str) -> Plan | None:
     energy = 0.5 * sep.magnitude ** 2 * sep.tau + float(rest.energy)
     t1 = problem.t0 + sep.tau
     cand = cd.Candidate(rest.structure, arcs, pieces, energy, False)
-    cost = 0.5 * problem.params.alpha * slack.integral(problem, pieces)
+    cost = 0.5 * problem.params.alpha * recovery.integral(problem, pieces)
     return _finish(problem, cand, None, "separating",
                    f"{why}: pushed away from neighbours {offenders} with |u| = "
                    f"{sep.magnitude:.3g} for {sep.tau:.3g} s (at least 2R away at t = {t1:.6g}),"

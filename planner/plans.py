@@ -29,9 +29,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+from planner.tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
 from primitives.trajectory import Trajectory
-
-from .plan_tolerances import LIMIT_RTOL, SAFETY_ATOL, TASK_ATOL
 
 __all__ = ["STATUSES", "ConstraintSummary", "Plan"]
 

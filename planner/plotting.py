@@ -33,13 +33,13 @@ import pathlib
 
 import numpy as np
 
-from .metrics import (
+from planner.flock.result import FlockResult
+from planner.metrics import (
     cumulative_energy,
     nearest_distance,
     polarization,
     task_constraint,
 )
-from .result import FlockResult
 
 __all__ = [
     "MAX_FRAMES",

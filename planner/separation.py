@@ -33,11 +33,11 @@ from typing import Any
 
 import numpy as np
 
+from planner.feasibility import check
+from planner.problem import Problem
+from planner.tolerances import LIMIT_RTOL, SEPARATION_MARGIN, SHORT_HORIZON_HALVINGS
 from primitives import Cubic
 from primitives import pieces as pc
-
-from .feasibility import Problem, check
-from .plan_tolerances import LIMIT_RTOL, SEPARATION_MARGIN, SHORT_HORIZON_HALVINGS
 
 __all__ = ["Separation", "push_direction", "separate"]
 

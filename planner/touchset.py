@@ -1,7 +1,7 @@
 """The touch-set candidate: an exchange iteration over touch points, checked exactly.
 
 The optimum of Problem 1 with the constraints imposed only at finitely many points is a
-chain of cubics (:mod:`planner.touch`). This module finds the points. Starting from the
+chain of cubics (:mod:`planner.dual`). This module finds the points. Starting from the
 given ones (none, or a fixed terminal state), it repeats
 
 1. solve the finite problem (dual projected Newton),
@@ -24,8 +24,8 @@ plan is feasible; the control limit is imposed at the points where ``|u|`` peaks
 the representer span, also a restriction). Such plans are feasible but not certified.
 
 When the true optimum slides along the circle (a boundary arc on which ``s = p - c``
-rotates) no finite set of points is enough; after :data:`~planner.plan_tolerances.
-TOUCH_MAX_POINTS` points (or :data:`~planner.plan_tolerances.TOUCH_MAX_ROUNDS` rounds) the
+rotates) no finite set of points is enough; after :data:`~planner.tolerances.
+TOUCH_MAX_POINTS` points (or :data:`~planner.tolerances.TOUCH_MAX_ROUNDS` rounds) the
 task radius is shrunk until the plan is feasible, which costs a little energy (measured in
 ``docs/optimality.md``).
 """
@@ -37,13 +37,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from primitives import pieces as pc
-from primitives.arcs import Cubic
-from primitives.tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL
-
-from . import touch
-from .feasibility import Problem, check
-from .plan_tolerances import (
+from planner import dual
+from planner.feasibility import check
+from planner.plans import ConstraintSummary
+from planner.problem import Problem
+from planner.tolerances import (
     CONTROL_KNOTS,
     DIP_SAMPLES,
     EXCURSION_DIP,
@@ -63,7 +61,9 @@ from .plan_tolerances import (
     TOUCH_MAX_ROUNDS,
     TOUCH_TIME_ATOL,
 )
-from .plans import ConstraintSummary
+from primitives import pieces as pc
+from primitives.arcs import Cubic
+from primitives.tolerances import CONTINUITY_ATOL, CONTINUITY_RTOL
 
 __all__ = ["Point", "TouchSet", "SEED_KINDS", "TERMINAL_KINDS", "plan_touch_set", "plan_with_sides",
            "search_sides", "solve_points", "terminal_points"]
@@ -141,7 +141,7 @@ class TouchSet:
 
 
 # -- assembling one finite problem --------------------------------------------------------
-def _functionals(problem: Problem, points) -> tuple[touch.Functionals, list[int]]:
+def _functionals(problem: Problem, points) -> tuple[dual.Functionals, list[int]]:
     """Unique (kind, time) functionals of the points; index of each point's functional."""
     keys: dict[tuple[int, float], int] = {}
     kinds, taus, where = [], [], []
@@ -159,19 +159,19 @@ def _functionals(problem: Problem, points) -> tuple[touch.Functionals, list[int]
         if pt.kind == "control":
             where.append(-1)
         elif pt.kind == "knot":
-            where.append(key_of(touch.POS, pt.time - problem.t0))
+            where.append(key_of(dual.POS, pt.time - problem.t0))
         elif pt.kind == "terminal-velocity":
-            where.append(key_of(touch.VEL, T))
+            where.append(key_of(dual.VEL, T))
         elif pt.kind == "terminal":
-            where.append(key_of(touch.POS, T))
-            key_of(touch.VEL, T)
+            where.append(key_of(dual.POS, T))
+            key_of(dual.VEL, T)
         else:
-            kind = touch.VEL if pt.kind == "speed" else touch.POS
+            kind = dual.VEL if pt.kind == "speed" else dual.POS
             where.append(key_of(kind, pt.time - problem.t0))
-    return touch.Functionals(np.array(kinds, dtype=int), np.array(taus, dtype=float)), where
+    return dual.Functionals(np.array(kinds, dtype=int), np.array(taus, dtype=float)), where
 
 
-def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale: float):
+def _rows(problem: Problem, points, f: dual.Functionals, where, G, radius_scale: float):
     """Constraint rows of the points, balls and half-spaces each in the order of ``points``."""
     prm = problem.params
     d = problem.dim
@@ -180,7 +180,7 @@ def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale
     where = np.asarray(where)
     kinds = [pt.kind for pt in points]
     times = np.array([pt.time for pt in points])
-    xbar = np.where((f.kind == touch.POS)[:, None],
+    xbar = np.where((f.kind == dual.POS)[:, None],
                     problem.p0 + np.outer(f.tau, problem.v0), problem.v0)
     ball = [k for k, kind in enumerate(kinds) if kind in ("task", "speed", "control")]
     Cb = np.zeros((len(ball), n))
@@ -201,7 +201,7 @@ def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale
     ctrl = [i for i, k in enumerate(ball) if kinds[k] == "control"]
     if ctrl:
         ks = [ball[i] for i in ctrl]
-        Cb[ctrl] = touch.control_rows(times[ks] - problem.t0,
+        Cb[ctrl] = dual.control_rows(times[ks] - problem.t0,
                                       np.array([points[k].left for k in ks]), f)
         rb[ctrl] = prm.u_max * (1.0 - TOUCH_MARGIN)
     half = [k for k, kind in enumerate(kinds) if kind == "safety"]
@@ -215,7 +215,7 @@ def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale
     we = np.zeros((0, d))
     if "terminal" in kinds or "terminal-velocity" in kinds:
         pf, vf = problem.terminal
-        iv = int(np.nonzero((f.kind == touch.VEL) & (f.tau == T))[0][0])
+        iv = int(np.nonzero((f.kind == dual.VEL) & (f.tau == T))[0][0])
         if pf is None:  # the terminal velocity alone
             Ce = G[[iv]]
             we = (vf - xbar[iv])[None, :]
@@ -223,7 +223,7 @@ def _rows(problem: Problem, points, f: touch.Functionals, where, G, radius_scale
             i = where[kinds.index("terminal")]
             Ce = G[[i, iv]]
             we = np.stack([pf - xbar[i], vf - xbar[iv]])
-    return touch.Rows(Cb, wb, rb, Ch, wh, nh, bh, Ce, we)
+    return dual.Rows(Cb, wb, rb, Ch, wh, nh, bh, Ce, we)
 
 
 def _energy_scale(problem: Problem) -> float:
@@ -239,8 +239,8 @@ class _Solved:
     checks (by ``task_from``) once made (:func:`_built`)."""
 
     points: list
-    f: touch.Functionals
-    sol: touch.Solution | None
+    f: dual.Functionals
+    sol: dual.Solution | None
     energy: float
     built: tuple | None = None
     checks: dict = field(default_factory=dict)
@@ -299,9 +299,9 @@ def _solve(problem: Problem, points, warm: dict | None, radius_scale: float = 1.
     if f.n == 0:
         s = _Solved(list(points), f, None, 0.0)
     else:
-        G = touch.gram(f)
+        G = dual.gram(f)
         rows = _rows(problem, points, f, where, G, radius_scale)
-        sol = touch.solve(G, rows, mu0, nu0, _energy_scale(problem))
+        sol = dual.solve(G, rows, mu0, nu0, _energy_scale(problem))
         s = _Solved(list(points), f, sol, sol.energy)
     memo[key] = s
     return s
@@ -322,7 +322,7 @@ def _build(problem: Problem, s: _Solved):
         z = 0.0 * problem.p0
         arc = Cubic._from_state(problem.t0, problem.tf, problem.p0, problem.v0, z, z)
         return pc.Pieces(np.array([problem.t0, problem.tf]), arc.coeffs[None]), (arc,)
-    return touch.build_pieces(problem.t0, problem.tf, problem.p0, problem.v0, s.f, s.sol.lam)
+    return dual.build_pieces(problem.t0, problem.tf, problem.p0, problem.v0, s.f, s.sol.lam)
 
 
 def _point_key(p: Point):
@@ -374,7 +374,7 @@ def _state_at(problem: Problem, s: _Solved, t: float) -> tuple[np.ndarray, np.nd
     tau = np.array([t - problem.t0, t - problem.t0])
     if s.sol is None:
         return problem.p0 + problem.v0 * tau[0], problem.v0.copy()
-    K = touch.responses(np.array([touch.POS, touch.VEL]), tau, s.f) @ s.sol.lam
+    K = dual.responses(np.array([dual.POS, dual.VEL]), tau, s.f) @ s.sol.lam
     return problem.p0 + problem.v0 * tau[0] + K[0], problem.v0 + K[1]
 
 
@@ -389,7 +389,7 @@ def _residual(problem: Problem, s: _Solved, pt: Point) -> float:
     if pt.kind == "speed":
         # d/dt |v|^2 = 2 v . u: use the mean of the one-sided controls.
         tau = np.array([pt.time - problem.t0] * 2)
-        U = touch.control_rows(tau, np.array([True, False]), s.f) @ s.sol.lam
+        U = dual.control_rows(tau, np.array([True, False]), s.f) @ s.sol.lam
         return float(v @ (0.5 * (U[0] + U[1])))
     return 0.0
 
@@ -692,7 +692,7 @@ def plan_touch_set(problem: Problem, initial: tuple[Point, ...] = (), *,
         and the limits).
     sides : bool
         Without ``normals``: also try the other pass side of each of the first
-        :data:`~planner.plan_tolerances.SIDE_SEARCH_NEIGHBOURS` neighbours the iteration
+        :data:`~planner.tolerances.SIDE_SEARCH_NEIGHBOURS` neighbours the iteration
         touched, one at a time, and keep the cheapest feasible plan (:func:`search_sides`).
     """
     return plan_with_sides(problem, initial, use_safety=use_safety, normals=normals,
@@ -762,10 +762,10 @@ def search_sides(problem: Problem, first: TouchSet, touched: dict, initial=(), *
     neighbour is first violated, which is a guess: with several neighbours close at once the
     guess can be wrong for some and the plan far above the optimum (or infeasible). Here the
     neighbours are taken in the order the iteration touched them (at most
-    :data:`~planner.plan_tolerances.SIDE_SEARCH_NEIGHBOURS`); each is tried on its other
+    :data:`~planner.tolerances.SIDE_SEARCH_NEIGHBOURS`); each is tried on its other
     side (:func:`_pass_sides`) with the sides chosen so far kept, and the side of the
     cheaper exactly-feasible plan is kept (one exchange iteration per neighbour). The search
-    stops once the best plan is within :data:`~planner.plan_tolerances.SIDE_GAP_RTOL` of a
+    stops once the best plan is within :data:`~planner.tolerances.SIDE_GAP_RTOL` of a
     lower bound (:func:`_lower_bound`), and does not start
     when ``first`` already is. No plan with a safety point is certified.
     """

@@ -90,3 +90,58 @@ def test_the_library_logs_instead_of_printing(pkg, path):
             base = node.value
             assert not (isinstance(base, ast.Name) and base.id == "sys"), (
                 f"{rel}:{node.lineno} writes to sys.{node.attr}; use logging")
+
+
+def _top_level_names(tree: ast.Module) -> set[str]:
+    names = set()
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for target in targets:
+                names.update(e.id for e in ast.walk(target) if isinstance(e, ast.Name))
+    return names
+
+
+@pytest.mark.parametrize(("pkg", "path"),
+                         [m for m in _modules() if m[1].name not in ("__init__.py", "__main__.py")],
+                         ids=lambda x: str(x))
+def test_modules_export_only_what_they_define(pkg, path):
+    """One import path per public name: a module's ``__all__`` names only what it defines;
+    re-exports live in the package ``__init__`` files alone."""
+    tree = ast.parse(path.read_text())
+    public = getattr(importlib.import_module(_dotted(path)), "__all__", [])
+    missing = [n for n in public if n not in _top_level_names(tree)]
+    assert not missing, f"{path.relative_to(ROOT)} re-exports {missing} sideways"
+
+
+def _dotted(path: pathlib.Path) -> str:
+    return ".".join(path.relative_to(ROOT).with_suffix("").parts)
+
+
+def _library_modules() -> dict[str, set[str]]:
+    out = {}
+    for _, path in _modules():
+        if path.name != "__init__.py":
+            out[_dotted(path)] = _top_level_names(ast.parse(path.read_text()))
+    return out
+
+
+@pytest.mark.parametrize("folder", ["primitives", "planner", "verification", "cdflock",
+                                    "tests", "benchmarks", "examples"])
+def test_names_are_imported_from_where_they_are_defined(folder):
+    """Nobody imports a name from a module that only imported it itself: a name comes from
+    the module that defines it, or from a package ``__init__`` that re-exports it."""
+    modules = _library_modules()
+    bad = []
+    for path in sorted((ROOT / folder).rglob("*.py")) if (ROOT / folder).exists() else []:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module in modules:
+                mod = importlib.import_module(node.module)
+                for alias in node.names:
+                    obj = getattr(mod, alias.name, None)
+                    if alias.name in modules[node.module] or isinstance(obj, type(ast)):
+                        continue
+                    bad.append(f"{path.relative_to(ROOT)}: {alias.name} from {node.module}")
+    assert not bad, "\n".join(bad)

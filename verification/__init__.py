@@ -3,7 +3,7 @@
 Modules: :mod:`~verification.claim` (the claim record and check outcomes),
 :mod:`~verification.claims` (one module per claim or small group), :mod:`~verification.cases`
 and :mod:`~verification.strategies` (the examples and the Hypothesis strategies that build
-them), :mod:`~verification.exact` (continuous-time constraint checks with a shapely
+them), :mod:`~verification.continuous` (continuous-time constraint checks with a shapely
 cross-check), :mod:`~verification.switching` (exact k-NN schedules and centre jumps),
 :mod:`~verification.planning` (how the claims call the planner and the simulation),
 :mod:`~verification.oracle` (direct-transcription optimum), :mod:`~verification.profiles`,

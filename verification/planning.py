@@ -70,8 +70,8 @@ def simulate_run(run: FlockRun):
     cfg_cls = getattr(planner, "FlockConfig", None)
     sim = getattr(planner, "simulate", None)
     if cfg_cls is None or sim is None:
-        from planner.flock import FlockConfig as cfg_cls
-        from planner.flock import simulate as sim
+        from planner import FlockConfig as cfg_cls
+        from planner.flock.loop import simulate as sim
     cfg = cfg_cls(**run.config)
     if getattr(planner, "plan", None) is None:
         return sim(cfg, controller=PlanController(cfg.params()))

@@ -349,7 +349,7 @@ def task_flocks(draw, profile: Profile, layouts=("grid", "chain", "ring", "clust
 @st.composite
 def consensus_flocks(draw, profile: Profile) -> ConsensusFlock:
     """A safe flock at ``t1 = 0``, all boids with one velocity, every task constraint slack."""
-    from planner.neighbourhoods import knn, neighbourhood_centres
+    from planner.flock.neighbourhoods import knn, neighbourhood_centres
 
     fl = draw(flocks(profile, min_boids=2, layout=draw(st.sampled_from(["grid", "chain",
                                                                          "ring"]))))
@@ -433,7 +433,7 @@ def fixed_flock_runs(draw, profile: Profile):
     active). k is at least ``ceil(n / 2)``, so the frozen graph is connected (two boids each
     with k >= n/2 neighbours share one).
     """
-    from planner.neighbourhoods import knn, neighbourhood_centres
+    from planner.flock.neighbourhoods import knn, neighbourhood_centres
 
     from .cases import FlockRun
 

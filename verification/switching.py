@@ -3,10 +3,10 @@
 Along polynomial trajectories the order of the squared distances ``|p_j - p_i|^2`` can only
 change where two of them are equal, i.e. at a real root of a difference of polynomials. Those
 roots cut time into intervals on which the k-NN set of boid ``i`` is constant; the set on each
-interval is read at its midpoint with :func:`planner.neighbourhoods.knn`. Consecutive
+interval is read at its midpoint with :func:`planner.flock.neighbourhoods.knn`. Consecutive
 intervals with the same set are merged, so the boundaries that remain are exactly the
 switches, with one-sided sets ``N_i(t1-)`` and ``N_i(t1+)``. What happens *at* a tie
-instant (the index tie-break of :func:`~planner.neighbourhoods.knn`) is deliberately not
+instant (the index tie-break of :func:`~planner.flock.neighbourhoods.knn`) is deliberately not
 represented: the claims speak of one-sided limits.
 """
 
@@ -17,13 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 from primitives import exact as pex
 from primitives import polynomial as poly
 from primitives.tolerances import break_tol, instant_tol
 from primitives.trajectory import Trajectory, mean_trajectory
 
-from .exact import CentreSegment
+from .continuous import CentreSegment
 from .tolerances import JUMP_ATOL, JUMP_RTOL
 
 __all__ = [

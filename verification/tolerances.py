@@ -2,7 +2,7 @@
 
 Every comparison a claim makes between floating-point quantities uses one of these
 constants (or one from :mod:`primitives.tolerances`, or the planner's own safety and limit
-tolerances in :mod:`planner.plan_tolerances`), so the report can say exactly what
+tolerances in :mod:`planner.tolerances`), so the report can say exactly what
 "equal", "continuous", "active" and "consensus" mean numerically.
 """
 
@@ -40,7 +40,7 @@ CONTROL_JUMP_ATOL: float = 1e-6
 CONTROL_JUMP_RTOL: float = 1e-6
 
 #: Allowed gap between an exact extremum and the shapely (sampled polyline) estimate, as a
-#: fraction of the sampling step's worst-case chord error; see :mod:`verification.exact`.
+#: fraction of the sampling step's worst-case chord error; see :mod:`verification.continuous`.
 SHAPELY_ATOL: float = 1e-9
 
 #: The planner's energy may exceed the direct-transcription optimum by this fraction (plus

@@ -1,7 +1,7 @@
 """Norm limits shared by the baseline controllers and the flock step, and their tolerances.
 
 The relative slack accepted when a state is checked against a norm limit is the planner's
-:data:`planner.plan_tolerances.LIMIT_RTOL`.
+:data:`planner.tolerances.LIMIT_RTOL`.
 
 Every baseline controller ends with :func:`clip_controls` (``|u_i| <= u_max``) and the
 zero-order-hold step (:mod:`planner.baselines.stepping`) uses :func:`clip_velocities`

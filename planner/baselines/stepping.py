@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.baselines._limits import clip_controls
-from planner.plan_tolerances import LIMIT_RTOL
+from planner.tolerances import LIMIT_RTOL
 from primitives.validation import finite_array, flock_state, optional_positive, positive_scalar
 
 __all__ = ["ZOHStep", "applied_controls", "zoh_step", "zoh_coefficients"]

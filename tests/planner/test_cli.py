@@ -23,7 +23,7 @@ from planner.cli import (
     read_initial,
     simulate_main,
 )
-from planner.flock_config import ORDERS, POLICIES, TERMINALS, TOPOLOGIES
+from planner.flock.config import ORDERS, POLICIES, TERMINALS, TOPOLOGIES
 
 
 @pytest.fixture(autouse=True)

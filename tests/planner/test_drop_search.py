@@ -11,14 +11,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import FlockConfig
-from planner.controllers import HybridPlanner
 from planner.drop_search import drop_search, seed_normals
+from planner.flock.controllers import HybridPlanner
 from planner.hybrid import plan, prepare
 from planner.params import Params
-from planner.plan_tolerances import SAFETY_ATOL, TASK_ATOL
+from planner.tolerances import SAFETY_ATOL, TASK_ATOL
 from planner.touchset import Point
 from primitives import Cubic, PolynomialArc, Trajectory, mean_trajectory
-from verification import exact, oracle
+from verification import continuous, oracle
 from verification.profiles import PROFILES
 from verification.strategies import planning_cases
 
@@ -44,9 +44,9 @@ def _detour():
 
 
 def _exactly_feasible(pl, centre, nbs, params):
-    """Independent exact check (verification.exact): safety by polynomial roots, and the
+    """Independent exact check (verification.continuous): safety by polynomial roots, and the
     task constraint on the plan's own report."""
-    margin, _, _ = exact.safety_margin(pl.trajectory, nbs, params.R)
+    margin, _, _ = continuous.safety_margin(pl.trajectory, nbs, params.R)
     assert margin >= -SAFETY_ATOL
     assert pl.max_constraint.task <= TASK_ATOL
 
@@ -165,7 +165,7 @@ def test_local_search_keeps_the_limits_and_a_terminal_velocity(case, matched):
 
 
 def test_plan_many_passes_the_switch_on():
-    from planner.batched import plan_many
+    from planner.many import plan_many
 
     p0, v0, t0, H, centre, nbs = _detour()
     for ls in (False, True):

@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 from planner import candidates as cd
 from planner import feasibility as fe
 from planner import hybrid
-from planner.batched import plan_many
 from planner.hybrid import plan, prepare
+from planner.many import plan_many
 from planner.params import Params
 from planner.plans import ConstraintSummary
 from primitives import Cubic, Trajectory, kernels, mean_trajectory

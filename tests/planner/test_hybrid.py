@@ -15,7 +15,7 @@ from planner.separation import push_direction
 from planner.touchset import Point
 from primitives import Coast, Cubic, Trajectory, exact, junctions
 from primitives.tolerances import FEASIBILITY_ATOL
-from verification import exact as vexact
+from verification import continuous as vexact
 
 finite = st.floats(-1.5, 1.5, allow_nan=False, allow_infinity=False)
 

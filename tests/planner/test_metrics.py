@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from planner import metrics as M
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 from primitives import pieces as pc
 
 

@@ -12,8 +12,8 @@ import planner
 from planner import feasibility, plans
 from planner.hybrid import prepare
 from planner.params import Params
-from planner.plan_tolerances import LIMIT_RTOL
 from planner.plans import STATUSES, ConstraintSummary, Plan
+from planner.tolerances import LIMIT_RTOL
 from primitives import Coast, Trajectory
 
 _STILL = Trajectory([Coast(0.0, 2.0, np.zeros(2), np.zeros(2))])

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from planner import plotting as P
+from planner.flock.neighbourhoods import knn
+from planner.flock.result import FlockResult, pack_motions
 from planner.metrics import compute_metrics
-from planner.neighbourhoods import knn
-from planner.result import FlockResult, pack_motions
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

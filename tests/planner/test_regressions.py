@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from planner import Params, plan
-from planner.plan_tolerances import SAFETY_ATOL
+from planner.tolerances import SAFETY_ATOL
 from primitives.arcs import PolynomialArc
 from primitives.tolerances import FEASIBILITY_ATOL
 from primitives.trajectory import Trajectory
-from verification import exact, oracle
+from verification import continuous, oracle
 from verification.cases import load_data, pieces_trajectory
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -161,7 +161,7 @@ def test_squeezed_boid_gets_a_safe_plan_when_the_slack_plans_fail():
     assert out.structure.startswith("safety-only:")
     # safety and the limits, independently of the planner's own check: exact closest
     # approach to every neighbour (polynomial roots) and the limits on a fine grid
-    margin, when, who = exact.safety_margin(out.trajectory, nbs, SQUEEZED_PARAMS.R)
+    margin, when, who = continuous.safety_margin(out.trajectory, nbs, SQUEEZED_PARAMS.R)
     assert margin >= -SAFETY_ATOL, (margin, when, who)
     times = np.linspace(t0, t0 + H, 2001)
     assert np.linalg.norm(out.trajectory.velocity(times), axis=-1).max() <= 2.0 + 1e-9
@@ -203,7 +203,7 @@ def test_a_pass_round_a_standing_neighbour_costs_a_little_more_than_the_optimum(
     out = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case), params=prm,
                neighbours=case.others)
     assert out.status == "optimal" and not out.certified
-    margin, _, _ = exact.safety_margin(out.trajectory, case.others, prm.R)
+    margin, _, _ = continuous.safety_margin(out.trajectory, case.others, prm.R)
     assert margin >= -SAFETY_ATOL
     ref = oracle_for(case)
     assert ref.fine.success and ref.error < 1e-9

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 from planner.hybrid import plan, prepare, solve_problem
 from planner.params import Params
-from planner.plan_tolerances import SEPARATION_MARGIN, SHORT_HORIZON_HALVINGS
 from planner.separation import Separation, push_direction, separate
+from planner.tolerances import SEPARATION_MARGIN, SHORT_HORIZON_HALVINGS
 from primitives import Coast, Trajectory
 
 finite = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)

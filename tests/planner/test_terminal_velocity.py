@@ -12,8 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.controllers import HybridPlanner
-from planner.flock import FlockConfig, simulate
+from planner import FlockConfig
+from planner.flock.controllers import HybridPlanner
+from planner.flock.loop import simulate
 from planner.hybrid import plan
 from planner.params import Params
 from primitives import Coast, Cubic, Trajectory, kernels

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner import Params, touch, touchset
+from planner import Params, dual, touchset
 from planner.hybrid import prepare
 from primitives.arcs import PolynomialArc
 from primitives.trajectory import Trajectory
@@ -22,13 +22,13 @@ def _problem(shift: float = 0.0):
 
 def _counting(monkeypatch) -> list:
     calls = []
-    solve = touch.solve
+    solve = dual.solve
 
     def counted(*args, **kwargs):
         calls.append(1)
         return solve(*args, **kwargs)
 
-    monkeypatch.setattr(touch, "solve", counted)
+    monkeypatch.setattr(dual, "solve", counted)
     return calls
 
 

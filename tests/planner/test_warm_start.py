@@ -15,8 +15,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from planner import flock as F
-from planner.flock import FlockConfig, simulate
+from planner import FlockConfig
+from planner.flock import loop as F
+from planner.flock.loop import simulate
 from planner.hybrid import HINT_KINDS, plan
 from planner.params import Params
 from planner.touchset import Point

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from planner import metrics
 from planner.baselines import Reynolds
 from planner.baselines.stepping import zoh_step
-from planner.neighbourhoods import knn, knn_graph, neighbourhood_centres
+from planner.flock.neighbourhoods import knn, knn_graph, neighbourhood_centres
 from primitives import validation as V
 
 NUMPY_REALS = [np.float64, np.float32, np.int64, np.int32]
@@ -164,12 +164,12 @@ def test_step_speed_message_is_plain():
 def test_no_other_validation_helpers_are_left():
     import pathlib
 
+    import planner.flock.neighbourhoods
     import planner.metrics
-    import planner.neighbourhoods
 
     root = pathlib.Path(V.__file__).resolve().parents[1]
     assert not (root / "planner" / "baselines" / "_validation.py").exists()
     assert not (root / "primitives" / "_validate.py").exists()
     for name in ("_positions", "_count", "_neighbour_array"):
-        assert not hasattr(planner.neighbourhoods, name)
+        assert not hasattr(planner.flock.neighbourhoods, name)
     assert not hasattr(planner.metrics, "_states")

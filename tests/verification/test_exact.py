@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from primitives.arcs import Coast, Cubic
 from primitives.trajectory import Trajectory
-from verification.exact import (
+from verification.continuous import (
     CentreSegment,
     closest_approach,
     g_and_rate,

@@ -3,7 +3,7 @@
 import numpy as np
 from hypothesis import given, settings
 
-from planner.neighbourhoods import knn, neighbourhood_centres
+from planner.flock.neighbourhoods import knn, neighbourhood_centres
 from verification.profiles import PROFILES
 from verification.strategies import (
     boundary_scenes,

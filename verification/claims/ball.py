@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.neighbourhoods import knn, largest_component_size, neighbourhood_centres
+from planner.flock.neighbourhoods import knn, largest_component_size, neighbourhood_centres
 
 from ..cases import TaskFlock
 from ..claim import COUNTEREXAMPLE, HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
@@ -68,7 +68,7 @@ def check_connected(flock: TaskFlock) -> Outcome:
 def check_corrected(flock: TaskFlock) -> Outcome:
     from scipy.sparse.csgraph import connected_components
 
-    from planner.neighbourhoods import knn_graph
+    from planner.flock.neighbourhoods import knn_graph
 
     p = flock.positions
     nb, D, _, _ = _measure(flock)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.plan_tolerances import LIMIT_RTOL, SAFETY_ATOL
+from planner.tolerances import LIMIT_RTOL, SAFETY_ATOL
 from primitives import exact as pex
 from primitives.tolerances import FEASIBILITY_ATOL
 
 from ..cases import PlanningCase
 from ..claim import HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
-from ..exact import CentreSegment, largest_g, safety_margin
+from ..continuous import CentreSegment, largest_g, safety_margin
 from ..planning import case_centre, oracle_for, plan_case
 from ..strategies import planning_cases
 from ..tolerances import ORACLE_ATOL, ORACLE_RTOL
@@ -44,13 +44,13 @@ SUMMARY_STATEMENT = (
     "The ConstraintSummary a plan reports ('exact extreme constraint values along the "
     "plan') agrees with independent exact values: the largest g within 1e-6 D^2 and the "
     "smallest |p - p_j|^2 - 4R^2 over the neighbours within 1e-6 (1 + |margin|), computed by "
-    "verification.exact on the same trajectories and horizon.")
+    "verification.continuous on the same trajectories and horizon.")
 
 SAFE_STATEMENT = (
     "For planning problems in which the boid heads for a neighbour's path, every plan with "
     "status other than 'infeasible' keeps |p - p_j| >= 2R for all t in [safe_from, "
     "safe_until] ([t0, tf] unless the status is 'partial'), checked "
-    "exactly by polynomial roots (verification.exact.safety_margin, >= -SAFETY_ATOL); the "
+    "exactly by polynomial roots (verification.continuous.safety_margin, >= -SAFETY_ATOL); the "
     "tests cross-check the same minimum with shapely.")
 
 CERTIFIED_STATEMENT = (

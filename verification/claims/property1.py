@@ -10,7 +10,7 @@ from primitives.trajectory import Trajectory
 
 from ..cases import SwitchScene
 from ..claim import COUNTEREXAMPLE, HOLDS, Claim, Outcome, Pinned, failed, passed, undecided
-from ..exact import g_and_rate
+from ..continuous import g_and_rate
 from ..strategies import SWITCH_WINDOW, boundary_scenes
 from ..switching import centre_segments, is_symmetric, knn_schedule, switches
 from ..tolerances import ACTIVE_ATOL

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 from primitives import exact as pex
 from primitives.trajectory import mean_trajectory
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.neighbourhoods import neighbourhood_centres
+from planner.flock.neighbourhoods import neighbourhood_centres
 
 from ..cases import FlockRun
 from ..claim import INCONCLUSIVE, Claim, Outcome, failed, passed, undecided

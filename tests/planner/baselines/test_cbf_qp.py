@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog, minimize
 
 from planner.baselines import CBFQP, OPTIMAL, RELAXED
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 from tests.planner.baselines.test_controllers import R, jittered_grid
 
 

@@ -17,7 +17,7 @@ import pytest
 import planner.baselines as bl
 from planner import ReactiveController
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds, min_norm_qp, zoh_step
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 
 R = 0.5
 FLOATS = {"allow_nan": False, "allow_infinity": False, "allow_subnormal": False}

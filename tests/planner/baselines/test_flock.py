@@ -20,7 +20,7 @@ from benchmarks import compare, render, scenarios
 from benchmarks._common import TimedPlanner
 from planner import FlockConfig, ReactiveController
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 
 
 def in_step_min_distance(coeffs: np.ndarray, dt: float, pairs: np.ndarray) -> float:
@@ -215,6 +215,6 @@ def test_the_benchmark_runs_the_planner_warm_started():
     timed_cold = TimedPlanner(HybridPlanner(FlockConfig.default().params(),
                                                      warm_start=False))
     assert not timed_cold.warm_start
-    from planner.flock import simulate
+    from planner.flock.loop import simulate
     simulate(FlockConfig(n=4, k=2, R=0.25, D=1.5, duration=1.0), controller=timed)
     assert calls[0] is None and any(h is not None for h in calls)

@@ -25,8 +25,9 @@ import re
 import numpy as np
 import pytest
 
-from planner.flock import FlockConfig, HybridPlanner, simulate
-from planner.neighbourhoods import largest_component_size
+from planner import FlockConfig, HybridPlanner
+from planner.flock.loop import simulate
+from planner.flock.neighbourhoods import largest_component_size
 
 #: The fixed-topology scenario: 8 boids, k = 4, the default's radii and initial spreads.
 FIXED = dict(n=8, k=4, R=0.25, D=1.5, topology="fixed", duration=20.0,

@@ -6,7 +6,7 @@ import inspect
 
 import numpy as np
 
-from planner.flock_config import FlockConfig, initial_flock
+from planner.flock.config import FlockConfig, initial_flock
 
 
 def test_dataclass_defaults_are_the_default_scenario_field_by_field():

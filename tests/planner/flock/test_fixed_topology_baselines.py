@@ -13,7 +13,7 @@ import pytest
 from planner import FlockConfig, simulate
 from planner.baselines import CBFQP, OlfatiSaber, Reynolds
 from planner.baselines._base import sensed_boids
-from planner.neighbourhoods import knn
+from planner.flock.neighbourhoods import knn
 
 METHODS = (Reynolds, OlfatiSaber, CBFQP)
 

@@ -1,4 +1,5 @@
-"""Tests for planner.flock: configuration, initial flock, the loop with every controller kind."""
+"""Tests for planner.flock.loop: configuration, initial flock, the loop with every
+controller kind."""
 
 from __future__ import annotations
 
@@ -9,11 +10,13 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from planner import flock as F
-from planner.flock import FlockConfig, initial_flock, simulate
+from planner import FlockConfig, initial_flock
+from planner.flock import loop as F
+from planner.flock.config import SAMPLES_PER_REPLAN
+from planner.flock.loop import simulate
+from planner.flock.neighbourhoods import knn, knn_graph
+from planner.flock.result import FlockResult
 from planner.metrics import task_constraint
-from planner.neighbourhoods import knn, knn_graph
-from planner.result import FlockResult
 from primitives import Cubic, Trajectory
 
 
@@ -108,7 +111,7 @@ def test_config_type_errors_and_defaults():
         small(initial=5)
     cfg = FlockConfig.default()
     assert cfg.k < cfg.n
-    assert small().step == pytest.approx(0.5 / F.SAMPLES_PER_REPLAN)
+    assert small().step == pytest.approx(0.5 / SAMPLES_PER_REPLAN)
     changed = dataclasses.replace(cfg, policy="periodic")
     assert changed.policy == "periodic"
     params = small(v_max=2.0).params()

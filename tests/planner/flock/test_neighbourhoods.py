@@ -1,4 +1,4 @@
-"""Tests for planner.neighbourhoods: k-NN, switches, colouring, components."""
+"""Tests for planner.flock.neighbourhoods: k-NN, switches, colouring, components."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from planner import neighbourhoods as nbh
-from planner.neighbourhoods import (
+from planner.flock import neighbourhoods as nbh
+from planner.flock.neighbourhoods import (
     colour_classes,
     greedy_colouring,
     knn,

@@ -1,4 +1,4 @@
-"""Tests for planner.result: FlockResult invariants and the exact file round trip."""
+"""Tests for planner.flock.result: FlockResult invariants and the exact file round trip."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from planner import result as R
-from planner.result import Event, FlockResult, pack_motions
+from planner.flock import result as R
+from planner.flock.result import Event, FlockResult, pack_motions
 
 
 def make_result(seed: int = 0, n: int = 4, T: int = 6, k: int = 2, degrees=(3, 5)):

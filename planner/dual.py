@@ -40,11 +40,7 @@ from functools import cache, lru_cache
 
 import numpy as np
 
-from primitives import pieces as pc
-from primitives import symbolic
-from primitives.arcs import Coast, Cubic
-
-from .plan_tolerances import (
+from planner.tolerances import (
     DUAL_GRAD_RTOL,
     DUAL_MAX_EVALS,
     DUAL_MAX_ITER,
@@ -54,6 +50,9 @@ from .plan_tolerances import (
     GRAM_CACHE,
     GRAM_RIDGE,
 )
+from primitives import pieces as pc
+from primitives import symbolic
+from primitives.arcs import Coast, Cubic
 
 __all__ = ["POS", "VEL", "Functionals", "Rows", "Solution", "gram", "solve", "build_pieces",
            "control_rows", "responses"]
@@ -193,7 +192,7 @@ class Solution:
         ``1/2 trace(lam^T Gamma lam)``.
     converged : bool
     infeasible : bool
-        The dual grew past :data:`~planner.plan_tolerances.ENERGY_CAP` times the energy
+        The dual grew past :data:`~planner.tolerances.ENERGY_CAP` times the energy
         scale: the points cannot all be met (within that energy).
     """
 
@@ -303,7 +302,7 @@ def solve(G: np.ndarray, rows: Rows, mu0: np.ndarray | None = None,
     inverse of ``Gamma + C^T M C`` and ``zeta = z`` (ball) or ``-n`` (half-space). Variables at
     their bound with a gradient pointing out of the feasible orthant are held; Newton steps
     on the others are projected and backtracked. It stops when the projected gradient is
-    below :data:`~planner.plan_tolerances.DUAL_GRAD_RTOL` times each row's scale, or when
+    below :data:`~planner.tolerances.DUAL_GRAD_RTOL` times each row's scale, or when
     the Newton decrement is at rounding level.
     """
     mb, mh = rows.C_ball.shape[0], rows.C_half.shape[0]

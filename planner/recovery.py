@@ -16,7 +16,7 @@ The planner offers *recovery* candidates: the touch-set plan (:mod:`planner.touc
 the task constraint imposed only from a recovery time ``t_r`` on, and safety and the limits
 over the whole horizon. Before ``t_r`` the boid may stay outside the circle; from ``t_r``
 on ``g <= 0``. The slack integral is exact (roots of ``g`` on each piece). ``t_r`` is chosen
-among :data:`~planner.plan_tolerances.SLACK_RECOVERY_FRACTIONS` of the horizon and refined by
+among :data:`~planner.tolerances.SLACK_RECOVERY_FRACTIONS` of the horizon and refined by
 a golden-section step around the best one; the cheapest total cost wins. This family is
 polynomial and exact to check; it is not the penalty arc of the paper's primitives (whose
 optimum is cheaper when ``alpha`` is small): that arc is non-polynomial, and the planner
@@ -42,16 +42,17 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import candidates as cd
-from .feasibility import Problem, check, slack_integral
-from .plan_tolerances import (
+from planner import candidates as cd
+from planner.feasibility import check, slack_integral
+from planner.plans import ConstraintSummary
+from planner.problem import Problem
+from planner.tolerances import (
     MIN_TOUCH_DELAY,
     SLACK_RECOVERY_FRACTIONS,
     SLACK_RELAX_STEPS,
     TASK_ATOL,
 )
-from .plans import ConstraintSummary
-from .touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
+from planner.touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
 
 __all__ = ["plan_slack", "integral", "recovery", "relaxed"]
 
@@ -149,7 +150,7 @@ def _relaxed_search(problem: Problem, unrecovered, sides: dict):
     ``delta`` is searched in ``(lo, hi]``: ``hi`` is the largest ``g`` of the unrecovered
     plan (which satisfies the widened constraint, so the widened problem is feasible there),
     ``lo`` is ``max(g(t0), 0)`` (no plan can be inside a circle narrower than where it
-    starts). :data:`~planner.plan_tolerances.SLACK_RELAX_STEPS` midpoints are tried; a
+    starts). :data:`~planner.tolerances.SLACK_RELAX_STEPS` midpoints are tried; a
     feasible one lowers ``hi``, an infeasible one raises ``lo``. Every feasible plan is
     priced with the true ``D`` (energy plus exact slack cost) and the cheapest is returned
     (``None`` if none was feasible).
@@ -181,7 +182,7 @@ def _total(r) -> float:
 def plan_slack(problem: Problem) -> tuple[cd.Candidate, ConstraintSummary, float] | None:
     """Cheapest recovery plan (energy + slack cost), or ``None`` if none keeps safety.
 
-    The recovery time is scanned over :data:`~planner.plan_tolerances.
+    The recovery time is scanned over :data:`~planner.tolerances.
     SLACK_RECOVERY_FRACTIONS` of the horizon with the exchange iteration's own pass sides,
     then refined by two golden-section steps on the bracket round the best fraction (three
     more plans: the second step reuses a point of the first). Only when every recovery time
@@ -191,7 +192,7 @@ def plan_slack(problem: Problem) -> tuple[cd.Candidate, ConstraintSummary, float
 
     When every recovery time fails on the searched sides too, the cheapest of the
     unrecovered plan and the widened-circle plans (:func:`relaxed`, at most
-    :data:`~planner.plan_tolerances.SLACK_RELAX_STEPS` of them, on the sides found) is
+    :data:`~planner.tolerances.SLACK_RELAX_STEPS` of them, on the sides found) is
     returned.
 
     Returns

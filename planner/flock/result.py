@@ -162,7 +162,7 @@ class FlockResult:
     neighbours : array of int, shape (T, N, k)
         Neighbourhoods in force at each sample.
     motion_breaks, motion_coeffs, piece_offsets : arrays
-        The executed motions in the ragged layout described in :mod:`planner.result`.
+        The executed motions in the ragged layout described in :mod:`planner.flock.result`.
     events : tuple of Event
         Replans, neighbourhood switches, slack use, ..., in time order.
     metrics : dict

@@ -1,4 +1,4 @@
-"""planner.plan_store: plans as padded polynomial pieces (exact for polynomial arcs, quintic
+"""planner.flock.store: plans as padded polynomial pieces (exact for polynomial arcs, quintic
 Hermite pieces for the others), cut, combined and searched by the flock loop."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from planner import plan_store as ps
+from planner.flock import store as ps
 from primitives import Cubic, Saturated, Trajectory, kernels, symbolic
 from primitives.tracking import TaskTracking
 

@@ -1,8 +1,8 @@
 """The decentralised flock simulation.
 
 :func:`simulate` runs N boids for ``duration`` seconds and returns a
-:class:`~planner.result.FlockResult`. The same loop, the same k-NN neighbourhoods
-(:mod:`planner.neighbourhoods`) and the same metrics (:mod:`planner.metrics`) serve every
+:class:`~planner.flock.result.FlockResult`. The same loop, the same k-NN neighbourhoods
+(:mod:`planner.flock.neighbourhoods`) and the same metrics (:mod:`planner.metrics`) serve every
 method, through one of two small protocols:
 
 * a **planning controller** (:class:`PlanningController`): ``plan(p0, v0, *, t0, centre,
@@ -73,28 +73,18 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from primitives.pieces import Pieces, concat, segment_min
-from primitives.tolerances import BREAK_RTOL, FEASIBILITY_ATOL, break_tol, instant_tol
-from primitives.trajectory import Trajectory
-
-from .controllers import HybridPlanner, PlanLike, PlanningController, ReactiveController
-from .flock_config import (
-    GRID_JITTER,
-    GRID_SPACING,
-    HEADING_SPREAD,
-    INITIAL_SPEED,
-    ORDERS,
-    POLICIES,
-    SAMPLES_PER_REPLAN,
-    SPEED_SPREAD,
-    TOPOLOGIES,
+from planner.flock.config import (
     FlockConfig,
     initial_flock,
 )
-from .metrics import CONTACT_ATOL, compute_metrics, energy_per_boid
-from .neighbourhoods import knn, neighbourhood_switches
-from .plan_store import (
-    HERMITE_PIECES,
+from planner.flock.controllers import (
+    HybridPlanner,
+    PlanningController,
+    ReactiveController,
+)
+from planner.flock.neighbourhoods import knn, neighbourhood_switches
+from planner.flock.result import Event, FlockResult, pack_motions
+from planner.flock.store import (
     PlanStore,
     Windows,
     pieces_trajectory,
@@ -102,7 +92,10 @@ from .plan_store import (
     speed_bound,
     trajectory_pieces,
 )
-from .result import Event, FlockResult, pack_motions
+from planner.metrics import CONTACT_ATOL, compute_metrics, energy_per_boid
+from primitives.pieces import Pieces, concat, segment_min
+from primitives.tolerances import BREAK_RTOL, FEASIBILITY_ATOL, break_tol, instant_tol
+from primitives.trajectory import Trajectory
 
 _log = logging.getLogger(__name__)
 
@@ -116,25 +109,7 @@ HORIZON_ROUNDS: int = 2
 #: horizon); only those boids are checked exactly (see :meth:`_Planning.horizon_conflicts`).
 HORIZON_WINDOWS: int = 8
 
-__all__ = [
-    "POLICIES",
-    "ORDERS",
-    "TOPOLOGIES",
-    "SAMPLES_PER_REPLAN",
-    "GRID_SPACING",
-    "GRID_JITTER",
-    "INITIAL_SPEED",
-    "HEADING_SPREAD",
-    "SPEED_SPREAD",
-    "HERMITE_PIECES",
-    "FlockConfig",
-    "initial_flock",
-    "PlanLike",
-    "PlanningController",
-    "ReactiveController",
-    "HybridPlanner",
-    "simulate",
-]
+__all__ = ["HORIZON_ROUNDS", "HORIZON_WINDOWS", "simulate"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -288,7 +263,7 @@ def _initial_state(config: FlockConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _run_reactive(config, controller, rec: _Recorder, p, v, tick):
-    from .baselines.stepping import zoh_step
+    from planner.baselines.stepping import zoh_step
 
     times = rec.times
     steps = times.shape[0] - 1
@@ -572,7 +547,7 @@ class _Planning:
         """Boids outside ``safety`` whose current plans come closer than ``2R`` to boid
         i's plan ``pieces`` on ``[t, until]`` (``until`` defaults to ``t + H``; exact,
         polynomial roots), and a bound of the plan's largest speed
-        (:func:`planner.plan_store.speed_bound`).
+        (:func:`planner.flock.store.speed_bound`).
 
         The plan was checked only against ``safety``, the boids that can reach boid i
         within one replanning period; a plan lasts a whole horizon and is kept when the
@@ -780,7 +755,7 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
         ``True`` shows a tqdm progress bar on stderr; a callable is called as
         ``progress(step, total)`` after every simulated step. Whatever it is, the size of
         the run and, after the first step, the expected wall time are logged at ``INFO``
-        on the ``planner.flock`` logger (the library never prints).
+        on the ``planner.flock.loop`` logger (the library never prints).
     controller : PlanningController or ReactiveController, optional
         Default :class:`HybridPlanner` with ``config.params()``. An object with a ``plan``
         method runs the decentralised MPC loop, one with a ``control`` method is stepped

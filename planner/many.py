@@ -24,16 +24,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from planner import candidates as cd
+from planner.feasibility import check_many
+from planner.hybrid import _finish, _initial_state, _problem, prepare, solve_problem
+from planner.params import Params
+from planner.plans import Plan
 from primitives import kernels
 from primitives import pieces as pc
 from primitives.arcs import Cubic
 from primitives.validation import finite_array
-
-from . import candidates as cd
-from .feasibility import check_many
-from .hybrid import _finish, _initial_state, _problem, prepare, solve_problem
-from .params import Params
-from .plans import Plan
 
 __all__ = ["plan_many"]
 

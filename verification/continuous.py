@@ -72,7 +72,7 @@ def safety_margin(plan: Trajectory, others: Sequence[Trajectory], R: float, ta=N
     Returns
     -------
     margin : float
-        ``>= -planner.plan_tolerances.SAFETY_ATOL`` means safe.
+        ``>= -planner.tolerances.SAFETY_ATOL`` means safe.
     time : float
         When the smallest value is taken.
     index : int

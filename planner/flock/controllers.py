@@ -16,11 +16,10 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from planner.flock.config import TERMINALS
+from planner.hybrid import plan, prepare, solve_problem
 from primitives import pieces as pc
 from primitives.trajectory import Trajectory
-
-from .flock_config import TERMINALS
-from .hybrid import plan, prepare, solve_problem
 
 __all__ = ["PlanLike", "PlanningController", "ReactiveController", "HybridPlanner"]
 

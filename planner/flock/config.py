@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.tolerances import COINCIDENT_ATOL
 from primitives.validation import (
     distinct_points,
     finite_array,
@@ -20,8 +21,6 @@ from primitives.validation import (
     optional_positive,
     positive_scalar,
 )
-
-from .plan_tolerances import COINCIDENT_ATOL
 
 __all__ = [
     "POLICIES",
@@ -119,7 +118,7 @@ class FlockConfig:
         every plan ends with the velocity the boid predicts for its neighbourhood centre,
         ``v_i(t0 + T) = c_i'(t0 + T)``, the terminal position free; when that problem has no
         hard-feasible plan the boid plans Problem 1 instead (see
-        :class:`planner.controllers.HybridPlanner`).
+        :class:`planner.flock.controllers.HybridPlanner`).
     warm_start : bool
         Start every replan's touch-set search from the touch points of the boid's previous
         plan, passing each neighbour on the same side as before (see
@@ -252,7 +251,7 @@ class FlockConfig:
 
     def params(self):
         """The planner's :class:`planner.params.Params` for this scenario."""
-        from .params import Params
+        from planner.params import Params
 
         return Params(R=self.R, D=self.D, k=self.k, alpha=self.alpha, v_max=self.v_max,
                       u_max=self.u_max, horizon=self.horizon)
