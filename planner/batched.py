@@ -4,8 +4,9 @@ A flock replans many boids at the same instant, each against its own predicted c
 neighbours. :func:`plan_many` returns the same plans as calling :func:`planner.plan` once per
 boid, but batches the work that is the same for all of them:
 
-1. every boid's data is validated and cut to the horizon (one :class:`Problem` each; the
-   arguments shared by all boids are checked once);
+1. every boid's data is validated and cut to the horizon (one
+   :class:`~planner.feasibility.Problem` each; the arguments shared by all boids are checked
+   once);
 2. the coasting candidates of all boids are checked in one batched call (one Bernstein
    transform, one subdivision and one batch of companion-matrix roots for the whole flock,
    :func:`planner.feasibility.check_many`), in bound mode as :func:`planner.plan` does: the
