@@ -25,7 +25,15 @@ __all__ = ["Arc", "PolynomialArc", "Coast", "Cubic", "readonly"]
 
 
 def readonly(a: np.ndarray) -> np.ndarray:
-    """Return ``a`` as a float array that cannot be written to."""
+    """Return ``a`` as a float array that cannot be written to.
+
+    Examples
+    --------
+    >>> from primitives.arcs import readonly
+    >>> a = readonly([1, 2, 3])
+    >>> a.dtype, a.flags.writeable
+    (dtype('float64'), False)
+    """
     a = np.array(a, dtype=float)
     a.setflags(write=False)
     return a
@@ -52,6 +60,19 @@ class Arc:
 
     Subclasses implement ``_eval(tau, order)`` (``order`` 0, 1, 2 for position, velocity,
     control; ``tau = t - t0`` already validated), ``energy()`` and ``restrict``.
+
+    Examples
+    --------
+    >>> from primitives import Arc, Coast
+    >>> arc = Coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.5])
+    >>> isinstance(arc, Arc), arc.kind, arc.duration, arc.dim
+    (True, 'coast', 2.0, 2)
+    >>> print(arc.position([0.0, 1.0, 2.0]))
+    [[0.  0. ]
+     [1.  0.5]
+     [2.  1. ]]
+    >>> print(arc.restrict(1.0, 2.0).position(1.0))
+    [1.  0.5]
     """
 
     t0: float
@@ -119,6 +140,18 @@ class PolynomialArc(Arc):
     t0, t1 : float
     coeffs : array, shape (m + 1, d)
         Ascending position coefficients in ``tau``.
+
+    Examples
+    --------
+    >>> from primitives import PolynomialArc
+    >>> arc = PolynomialArc(0.0, 1.0, coeffs=[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])  # p = (t, t^2)
+    >>> print(arc.position(0.5), arc.velocity(0.5), arc.control(0.5))
+    [0.5  0.25] [1. 1.] [0. 2.]
+    >>> round(arc.energy(), 6)
+    2.0
+    >>> breaks, coeffs = arc.polynomial_pieces()
+    >>> breaks.tolist(), coeffs.shape
+    ([0.0, 1.0], (1, 3, 2))
     """
 
     coeffs: np.ndarray = None  # type: ignore[assignment]
@@ -202,6 +235,17 @@ class Cubic(PolynomialArc):
     p0, v0, u0, jerk : array, shape (d,)
         Position, velocity and control at ``t0`` and the constant jerk. In the notation of
         :func:`primitives.symbolic.unconstrained_arc`, ``u0 = b`` and ``jerk = a``.
+
+    Examples
+    --------
+    >>> from primitives import Cubic
+    >>> arc = Cubic(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0], u0=[0.0, 1.0], jerk=[0.0, -1.0])
+    >>> print(arc.control([0.0, 1.0, 2.0]))
+    [[ 0.  1.]
+     [ 0.  0.]
+     [ 0. -1.]]
+    >>> round(arc.energy(), 6)
+    0.333333
     """
 
     kind: ClassVar[str] = "cubic"
@@ -225,6 +269,15 @@ class Cubic(PolynomialArc):
         """The energy-optimal cubic from ``(p0, v0)`` at ``t0`` to ``(p1, v1)`` at ``t1``.
 
         Closed form from :func:`primitives.symbolic.cubic_bvp`.
+
+        Examples
+        --------
+        >>> from primitives import Cubic
+        >>> arc = Cubic.between(0.0, [0.0, 0.0], [1.0, 0.0], 2.0, [3.0, 1.0], [0.0, 0.0])
+        >>> print(np.round(arc.position(2.0), 12), np.round(arc.velocity(2.0), 12))
+        [3. 1.] [0. 0.]
+        >>> print(np.round(arc.u0, 4), np.round(arc.jerk, 4), round(arc.energy(), 4))
+        [2.5 1.5] [-3.  -1.5] 4.0
         """
         t0, t1 = interval(t0, t1)
         p0 = finite_array("p0", p0, ndim=1)
@@ -269,7 +322,15 @@ class Cubic(PolynomialArc):
 
 @dataclass(frozen=True, slots=True)
 class Coast(Cubic):
-    """Unforced arc ``u = 0``: the optimum whenever coasting is feasible (free end state)."""
+    """Unforced arc ``u = 0``: the optimum whenever coasting is feasible (free end state).
+
+    Examples
+    --------
+    >>> from primitives import Coast
+    >>> arc = Coast(1.0, 3.0, p0=[0.0, 0.0, 1.0], v0=[1.0, 0.0, 0.0])
+    >>> print(arc.position(3.0), arc.control(2.0), arc.energy())
+    [2. 0. 1.] [0. 0. 0.] 0.0
+    """
 
     kind: ClassVar[str] = "coast"
 

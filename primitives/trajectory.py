@@ -32,6 +32,24 @@ class Trajectory:
         there (within ``atol + rtol * scale``).
     atol, rtol : float
         Continuity tolerances.
+
+    Examples
+    --------
+    >>> from primitives import Coast, Cubic, Trajectory
+    >>> first = Cubic.between(0.0, [0.0, 0.0], [0.0, 0.0], 1.0, [1.0, 0.0], [1.0, 0.0])
+    >>> traj = Trajectory([first, Coast(1.0, 3.0, p0=[1.0, 0.0], v0=[1.0, 0.0])])
+    >>> traj.kinds, traj.junctions.tolist(), round(traj.energy(), 6)
+    (('cubic', 'coast'), [1.0], 2.0)
+    >>> print(traj.position([0.5, 1.0, 3.0]))
+    [[0.375 0.   ]
+     [1.    0.   ]
+     [3.    0.   ]]
+    >>> print(np.round(traj.control_jumps(), 6))
+    [2.]
+    >>> traj.restrict(0.5, 2.0).breaks.tolist()
+    [0.5, 1.0, 2.0]
+    >>> traj.extended(4.0).kinds
+    ('cubic', 'coast', 'coast')
     """
 
     arcs: tuple[Arc, ...]
@@ -178,7 +196,15 @@ class Trajectory:
 
     @classmethod
     def coast(cls, t0: float, t1: float, p0, v0) -> Trajectory:
-        """A single coasting arc."""
+        """A single coasting arc.
+
+        Examples
+        --------
+        >>> from primitives import Trajectory
+        >>> centre = Trajectory.coast(0.0, 3.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+        >>> centre.kinds, centre.t1, centre.position(3.0).tolist()
+        (('coast',), 3.0, [3.0, 0.0])
+        """
         return cls([Coast(t0, t1, p0, v0)])
 
 
@@ -201,6 +227,17 @@ def mean_trajectory(trajectories: Sequence[Trajectory]) -> Trajectory:
     Parameters
     ----------
     trajectories : sequence of Trajectory, length k >= 1, all of the same dimension.
+
+    Examples
+    --------
+    >>> from primitives import Trajectory, mean_trajectory
+    >>> a = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> b = Trajectory.coast(0.5, 3.0, p0=[0.0, 2.0], v0=[0.0, -1.0])
+    >>> c = mean_trajectory([a, b])
+    >>> c.t0, c.t1
+    (0.5, 2.0)
+    >>> print(c.position(1.0), a.position(1.0) / 2 + b.position(1.0) / 2)
+    [0.5  0.75] [0.5  0.75]
     """
     trajs = list(trajectories)
     if not trajs:
