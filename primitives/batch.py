@@ -42,6 +42,20 @@ def cubic_coefficients(T, p0, v0, p1, v1, *, validate: bool = True):
     -----
     Evaluated from :func:`primitives.symbolic.cubic_bvp_weights` in blocks of ``_CHUNK``
     boids; the three results are views of one array.
+
+    Examples
+    --------
+    >>> from primitives import Cubic, cubic_coefficients
+    >>> p0 = np.zeros((3, 2)); v0 = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    >>> p1 = np.ones((3, 2)); v1 = np.zeros((3, 2))
+    >>> u0, jerk, energy = cubic_coefficients(2.0, p0, v0, p1, v1)
+    >>> u0.shape, jerk.shape, energy.shape
+    ((3, 2), (3, 2), (3,))
+    >>> print(np.round(energy, 4))
+    [1.  1.  1.5]
+    >>> one = Cubic.between(0.0, p0[0], v0[0], 2.0, p1[0], v1[0])
+    >>> bool(np.allclose(u0[0], one.u0)), round(one.energy(), 4)
+    (True, 1.0)
     """
     if not validate:
         return _blocks(T, p0, v0, p1, v1, _CHUNK)

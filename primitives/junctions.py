@@ -61,6 +61,16 @@ class TrackingEntry:
         holds ``t1``: the reference is itself a cubic there and the boid's coast-and-match
         motion coincides with ``r + s``, so every time of the piece is a junction of equal
         cost; ``t1`` is the midpoint of the piece (inside the search window).
+
+    Examples
+    --------
+    >>> from primitives import Trajectory, tracking_entries
+    >>> centre = Trajectory.coast(0.0, 4.0, p0=[0.0, 0.0], v0=[0.0, 0.0])
+    >>> entry = tracking_entries(0.0, [0.0, 0.0], [1.0, 0.0], centre, radius=1.0, t_max=4.0)[0]
+    >>> round(entry.time, 4), np.round(entry.offset, 4).tolist(), entry.degenerate
+    (3.0, [1.0, 0.0], False)
+    >>> print(np.round(entry.u0, 4) + 0.0, np.round(entry.jerk, 4) + 0.0, round(entry.energy(), 4))
+    [-0.6667  0.    ] [0.2222 0.    ] 0.2222
     """
 
     time: float
@@ -97,6 +107,13 @@ class TerminalTouch:
         ``nu = 3 (|W| - D) / (2 D T**3)``, the multiplier of ``|s|**2 - D**2 <= 0``. It is
         ``>= 0`` (an upper-bound touch, the task constraint) iff the coast ends outside the
         sphere; for a lower bound (safety, ``|s| >= 2R``) the multiplier is ``-nu``.
+
+    Examples
+    --------
+    >>> from primitives import terminal_touch
+    >>> touch = terminal_touch(0.0, [0.0, 0.0], [2.0, 0.0], 1.0, centre=[0.0, 0.0], radius=1.0)
+    >>> np.round(touch.offset, 6).tolist(), round(touch.multiplier, 4), round(touch.energy(), 4)
+    ([1.0, 0.0], 1.5, 1.5)
     """
 
     cubic: Cubic
@@ -145,6 +162,17 @@ def junction_polynomial(p0: np.ndarray, v0: np.ndarray, ref: np.ndarray) -> np.n
     -------
     array, shape (max(m + 3, 2), d)
         Ascending coefficients of ``q(T)``; ``|q(T)|**2 - D**2 = 0`` is the junction equation.
+
+    Examples
+    --------
+    >>> from primitives.junctions import junction_polynomial
+    >>> q = junction_polynomial(np.zeros(2), np.array([1.0, 0.0]), ref=np.zeros((1, 2)))
+    >>> q.shape
+    (3, 2)
+    >>> print(np.round(q, 4))
+    [[0.     0.    ]
+     [0.3333 0.    ]
+     [0.     0.    ]]
     """
     w_p, w_v, w_r, w_dr, w_ddr = kernels.tracking_entry_weights()
     ref = np.asarray(ref, dtype=float)
@@ -220,6 +248,19 @@ def tracking_entries(t0, p0, v0, reference, radius, t_max) -> tuple[TrackingEntr
         ``(0, t_max]`` (roots at a break of the reference are reported once). Where the
         junction polynomial vanishes identically on a piece, the piece's midpoint is
         reported with ``degenerate=True``.
+
+    Examples
+    --------
+    >>> from primitives import Trajectory, tracking_entries
+    >>> centre = Trajectory.coast(0.0, 4.0, p0=[0.0, 0.0], v0=[0.5, 0.0])
+    >>> entries = tracking_entries(0.0, [0.0, 0.0], [1.5, 0.0], centre, radius=1.0, t_max=4.0)
+    >>> [round(e.time, 4) for e in entries]
+    [3.0]
+    >>> e = entries[0]
+    >>> print(np.round(e.cubic.position(e.time) - centre.position(e.time), 6))
+    [1. 0.]
+    >>> print(np.round(e.cubic.velocity(e.time) - centre.velocity(e.time), 6))
+    [0. 0.]
     """
     t0, p0, v0 = _state(t0, p0, v0)
     ref = _as_trajectory("reference", reference)
@@ -291,6 +332,17 @@ def terminal_touch(t0, p0, v0, tf, centre, radius) -> TerminalTouch:
     ------
     ValueError
         If the coast ends exactly at ``c_f`` (every touch direction is equally good).
+
+    Examples
+    --------
+    >>> from primitives import Trajectory, terminal_touch
+    >>> centre = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> touch = terminal_touch(0.0, [0.0, 0.5], [2.0, 0.0], 2.0, centre, radius=1.0)
+    >>> arc = touch.cubic
+    >>> print(np.round(arc.position(2.0) - centre.position(2.0), 4), np.round(arc.control(2.0), 12))
+    [0.9701 0.2425] [0. 0.]
+    >>> round(float(np.linalg.norm(touch.offset)), 12), round(touch.energy(), 4)
+    (1.0, 0.2113)
     """
     t0, tf = interval(t0, tf, names=("t0", "tf"))
     t0, p0, v0 = _state(t0, p0, v0)
@@ -318,6 +370,15 @@ def cubic_to_position(t0, p0, v0, tf, p1) -> Cubic:
     ----------
     t0, tf : float, ``tf > t0``
     p0, v0, p1 : array, shape (d,)
+
+    Examples
+    --------
+    >>> from primitives import cubic_to_position
+    >>> arc = cubic_to_position(0.0, [0.0, 0.0], [1.0, 0.0], 2.0, [1.0, 1.0])
+    >>> print(np.round(arc.position(2.0), 12), np.round(arc.control(2.0), 12))
+    [1. 1.] [0. 0.]
+    >>> round(arc.energy(), 4)
+    0.375
     """
     t0, tf = interval(t0, tf, names=("t0", "tf"))
     t0, p0, v0 = _state(t0, p0, v0)
@@ -334,6 +395,16 @@ def cubic_to_velocity(t0, p0, v0, tf, v1) -> Cubic:
     ----------
     t0, tf : float, ``tf > t0``
     p0, v0, v1 : array, shape (d,)
+
+    Examples
+    --------
+    >>> from primitives import cubic_to_velocity
+    >>> arc = cubic_to_velocity(0.0, [0.0, 0.0], [1.0, 0.0], 2.0, [0.0, 1.0])
+    >>> print(np.round(arc.velocity(2.0), 12), np.round(arc.control([0.0, 2.0]), 12))
+    [0. 1.] [[-0.5  0.5]
+     [-0.5  0.5]]
+    >>> round(arc.energy(), 4)
+    0.5
     """
     t0, tf = interval(t0, tf, names=("t0", "tf"))
     t0, p0, v0 = _state(t0, p0, v0)

@@ -42,6 +42,19 @@ class Saturated(Arc):
         The affine direction ``w(tau) = b + a*tau`` (``tau = t - t0``); ``w`` may pass
         through zero only when ``b`` is parallel to ``a`` (the control then flips).
     u_max : float, > 0
+
+    Examples
+    --------
+    >>> from primitives import Saturated
+    >>> arc = Saturated(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0], a=[0.0, -1.0], b=[0.0, 1.0],
+    ...                 u_max=0.5)
+    >>> print(np.round(arc.control([0.0, 2.0]), 4))
+    [[ 0.   0.5]
+     [ 0.  -0.5]]
+    >>> print(np.round(arc.velocity(1.0), 4), np.round(np.linalg.norm(arc.control(1.5)), 12))
+    [1.  0.5] 0.5
+    >>> round(arc.energy(), 6)
+    0.25
     """
 
     p0: np.ndarray = None  # type: ignore[assignment]

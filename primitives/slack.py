@@ -32,7 +32,14 @@ _MAX_CENTRE_DEGREE = 3
 
 
 def slack_beta(alpha: float) -> float:
-    """``beta = (alpha/4)**(1/4)``, the rate of the slack arc's exp-trig modes."""
+    """``beta = (alpha/4)**(1/4)``, the rate of the slack arc's exp-trig modes.
+
+    Examples
+    --------
+    >>> from primitives import slack_beta
+    >>> round(slack_beta(4.0), 6), round(slack_beta(64.0), 6)
+    (1.0, 2.0)
+    """
     alpha = positive_scalar("alpha", alpha)
     return float((alpha / 4.0) ** 0.25)
 
@@ -118,6 +125,17 @@ class SlackArc(Arc):
         ``K_j`` per piece and axis.
     centre_coeffs : array, shape (M, 4, d)
         The centre's cubic pieces (ascending, local time).
+
+    Examples
+    --------
+    >>> from primitives import SlackArc, Trajectory
+    >>> centre = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> arc = SlackArc(0.0, 2.0, centre, 10.0, p0=[0.0, 2.0], v0=[1.0, 0.0], u0=[0.0, 0.0],
+    ...                du0=[0.0, 0.0])
+    >>> round(arc.beta, 6), arc.constants.shape
+    (1.257433, (1, 4, 2))
+    >>> print(np.round(arc.offset(0.0), 6), np.round(arc.control_rate(0.0), 6))
+    [0. 2.] [0. 0.]
     """
 
     alpha: float = None  # type: ignore[assignment]
@@ -151,7 +169,19 @@ class SlackArc(Arc):
 
     @classmethod
     def between(cls, t0, t1, centre, alpha, p0, v0, p1, v1) -> SlackArc:
-        """The penalty arc from ``(p0, v0)`` at ``t0`` to ``(p1, v1)`` at ``t1``."""
+        """The penalty arc from ``(p0, v0)`` at ``t0`` to ``(p1, v1)`` at ``t1``.
+
+        Examples
+        --------
+        >>> from primitives import SlackArc, Trajectory
+        >>> centre = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+        >>> arc = SlackArc.between(0.0, 2.0, centre, 10.0, [0.0, 1.5], [1.0, 0.0],
+        ...                        [2.0, 1.0], [1.0, 0.0])
+        >>> print(np.round(arc.position(2.0), 9), np.round(arc.velocity(2.0), 9))
+        [2. 1.] [1. 0.]
+        >>> round(arc.energy(), 4), round(arc.penalty(1.0), 4), round(arc.cost(1.0), 4)
+        (2.1978, 1.2746, 3.4724)
+        """
         self = object.__new__(cls)
         t0, t1, alpha, breaks, coeffs = cls._common(t0, t1, centre, alpha)
         d = coeffs.shape[2]
@@ -163,7 +193,18 @@ class SlackArc(Arc):
     @classmethod
     def free_end(cls, t0, t1, centre, alpha, p0, v0) -> SlackArc:
         """The penalty arc from ``(p0, v0)`` with a free terminal state: ``u = u' = 0`` at ``t1``
-        (``lambda(t1) = 0``; the last arc of a horizon that ends outside the circle)."""
+        (``lambda(t1) = 0``; the last arc of a horizon that ends outside the circle).
+
+        Examples
+        --------
+        >>> from primitives import SlackArc, Trajectory
+        >>> centre = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+        >>> arc = SlackArc.free_end(0.0, 2.0, centre, 10.0, [0.0, 1.5], [1.0, 0.0])
+        >>> print(np.round(arc.control(2.0), 9) + 0.0, np.round(arc.control_rate(2.0), 9) + 0.0)
+        [0. 0.] [0. 0.]
+        >>> print(np.round(arc.position(0.0), 9), round(arc.energy(), 4))
+        [0.  1.5] 1.7753
+        """
         self = object.__new__(cls)
         t0, t1, alpha, breaks, coeffs = cls._common(t0, t1, centre, alpha)
         d = coeffs.shape[2]

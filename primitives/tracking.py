@@ -105,6 +105,16 @@ class TaskTracking(_Tracking):
         The neighbourhood centre ``c``; it must cover ``[t0, t1]`` and is stored restricted.
     offset : array, shape (d,)
         ``s = p - c``, held fixed.
+
+    Examples
+    --------
+    >>> from primitives import TaskTracking, Trajectory
+    >>> centre = Trajectory.coast(0.0, 2.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> arc = TaskTracking(0.5, 2.0, centre, offset=[0.0, 1.0])
+    >>> arc.kind, arc.centre.t0
+    ('task-tracking', 0.5)
+    >>> print(arc.position(1.0), arc.velocity(1.0), arc.control(1.0), arc.energy())
+    [1. 1.] [1. 0.] [0. 0.] 0.0
     """
 
     kind: ClassVar[str] = "task-tracking"
@@ -128,6 +138,16 @@ class SafetyTracking(_Tracking):
         The neighbour's (predicted) trajectory ``p_j``; it must cover ``[t0, t1]``.
     offset : array, shape (d,)
         ``p_i - p_j``, held fixed; the paper's ``s_ij`` is ``-offset``.
+
+    Examples
+    --------
+    >>> from primitives import Cubic, SafetyTracking, Trajectory
+    >>> neighbour = Trajectory([Cubic(0.0, 2.0, [1.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 0.0])])
+    >>> arc = SafetyTracking(0.0, 2.0, neighbour, offset=[-0.5, 0.0])
+    >>> print(arc.position(2.0), arc.control(2.0), arc.separation + 0.0)
+    [2.5 0. ] [1. 0.] [0.5 0. ]
+    >>> round(arc.energy(), 6)
+    1.0
     """
 
     kind: ClassVar[str] = "safety-tracking"
