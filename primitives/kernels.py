@@ -38,13 +38,29 @@ __all__ = [
 
 @cache
 def cubic_bvp():
-    """``(T, dp, dv) -> (a, b)`` per axis, NumPy back end (broadcasts)."""
+    """``(T, dp, dv) -> (a, b)`` per axis, NumPy back end (broadcasts).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b = kernels.cubic_bvp()(2.0, np.array([1.0, 0.5]), np.array([0.0, -1.0]))
+    >>> print(np.round(a, 4), np.round(b, 4))
+    [-1.5  -2.25] [1.5  1.75]
+    """
     return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b"), backend="numpy")
 
 
 @cache
 def cubic_bvp_scalar():
-    """``(T, dp, dv) -> (a, b)`` per axis on Python floats (``math`` back end)."""
+    """``(T, dp, dv) -> (a, b)`` per axis on Python floats (``math`` back end).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b = kernels.cubic_bvp_scalar()(2.0, 1.0, 0.0)
+    >>> round(a, 6), round(b, 6)
+    (-1.5, 1.5)
+    """
     return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b"), backend="math")
 
 
@@ -53,6 +69,13 @@ def cubic_bvp_with_energy():
     """``(T, dp, dv) -> (a, b, energy)`` per axis, NumPy back end (one pass, shared terms).
 
     The batch path uses :func:`cubic_bvp_weights` instead; this per-axis form is its check.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b, energy = kernels.cubic_bvp_with_energy()(2.0, 1.0, 0.0)
+    >>> round(float(a), 6), round(float(b), 6), round(float(energy), 6)
+    (-1.5, 1.5, 0.75)
     """
     return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b", "energy"))
 
@@ -65,6 +88,16 @@ def cubic_bvp_weights():
     ``a_dp*dp + a_dv*dv`` and ``b_dp*dp + b_dv*dv`` on every axis, and the energy summed over
     axes is ``energy_dp_dp |dp|**2 + energy_dp_dv dp.dv + energy_dv_dv |dv|**2``. Outputs may
     be the same array (equal weights share one common subexpression): do not write into them.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> w = kernels.cubic_bvp_weights()(2.0)
+    >>> len(w)
+    7
+    >>> a_dp, a_dv, b_dp, b_dv = (float(x) for x in w[:4])
+    >>> round(a_dp * 1.0 + a_dv * 0.0, 6), round(b_dp * 1.0 + b_dv * 0.0, 6)
+    (-1.5, 1.5)
     """
     d = symbolic.cubic_bvp_weights()
     return symbolic.generate(d, ("T",), tuple(d.result))
@@ -72,32 +105,70 @@ def cubic_bvp_weights():
 
 @cache
 def cubic_energy():
-    """``(T, a, b) -> 1/2 integral u**2`` per axis for ``u = b + a tau``, NumPy back end."""
+    """``(T, a, b) -> 1/2 integral u**2`` per axis for ``u = b + a tau``, NumPy back end.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> print(np.round(kernels.cubic_energy()(2.0, np.array([-1.5, 0.0]), np.array([1.5, 1.0])), 6))
+    [0.75 1.  ]
+    """
     return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy")
 
 
 @cache
 def cubic_energy_scalar():
-    """:func:`cubic_energy` on Python floats, one axis per call (``math`` back end)."""
+    """:func:`cubic_energy` on Python floats, one axis per call (``math`` back end).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> round(kernels.cubic_energy_scalar()(2.0, -1.5, 1.5), 6)
+    0.75
+    """
     return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy",
                              backend="math")
 
 
 @cache
 def fixed_position_free_velocity():
-    """``(T, dp) -> (a, b)`` per axis: fixed end position, free end velocity (``u(tf) = 0``)."""
+    """``(T, dp) -> (a, b)`` per axis: fixed end position, free end velocity (``u(tf) = 0``).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b = kernels.fixed_position_free_velocity()(2.0, 1.0)
+    >>> round(float(a), 6), round(float(b), 6), round(float(b + a * 2.0), 12)
+    (-0.375, 0.75, 0.0)
+    """
     return symbolic.generate(symbolic.fixed_position_free_velocity(), ("T", "dp"), ("a", "b"))
 
 
 @cache
 def free_position_fixed_velocity():
-    """``(T, dv) -> (a, b)`` per axis: free end position, fixed end velocity (``a = 0``)."""
+    """``(T, dv) -> (a, b)`` per axis: free end position, fixed end velocity (``a = 0``).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b = kernels.free_position_fixed_velocity()(2.0, 1.0)
+    >>> round(float(a), 6), round(float(b), 6)
+    (0.0, 0.5)
+    """
     return symbolic.generate(symbolic.free_position_fixed_velocity(), ("T", "dv"), ("a", "b"))
 
 
 @cache
 def tracking_entry():
-    """``(T, p0, v0, r, rdot, rddot) -> (a, b, offset)`` per axis for a tracking-arc entry."""
+    """``(T, p0, v0, r, rdot, rddot) -> (a, b, offset)`` per axis for a tracking-arc entry.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b, offset = kernels.tracking_entry()(3.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    >>> round(float(a), 4), round(float(b), 4), round(float(offset), 4)
+    (0.2222, -0.6667, 1.0)
+    """
     return symbolic.generate(symbolic.tracking_entry(), ("T", "p0", "v0", "r", "dr", "ddr"),
                              ("a", "b", "offset"))
 
@@ -108,6 +179,13 @@ def tracking_entry_weights() -> tuple[np.ndarray, ...]:
 
     ``q(T) = w_p0(T) p0 + w_v0(T) v0 + w_r(T) r(t0 + T) + w_r'(T) r'(t0 + T) +
     w_r''(T) r''(t0 + T)``; each weight is returned as a read-only 1-D array.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> w_p0, w_v0, w_r, w_dr, w_ddr = kernels.tracking_entry_weights()
+    >>> w_p0.tolist(), w_v0.tolist(), w_r.tolist()
+    ([1.0], [0.0, 0.3333333333333333], [-1.0])
     """
     ws = symbolic.polynomial_weights(symbolic.tracking_entry(), "offset", "T",
                                      ("p0", "v0", "r", "dr", "ddr"))
@@ -121,21 +199,45 @@ def tracking_entry_weights() -> tuple[np.ndarray, ...]:
 
 @cache
 def terminal_touch():
-    """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``."""
+    """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b, offset, multiplier = kernels.terminal_touch()(1.0, np.array([2.0, 0.0]), 2.0, 1.0)
+    >>> print(np.round(offset, 6), round(float(multiplier), 6))
+    [1. 0.] 1.5
+    """
     return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
                              ("a", "b", "offset", "multiplier"))
 
 
 @cache
 def terminal_touch_scalar():
-    """:func:`terminal_touch` on Python floats, one axis per call (``math`` back end)."""
+    """:func:`terminal_touch` on Python floats, one axis per call (``math`` back end).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> a, b, offset, multiplier = kernels.terminal_touch_scalar()(1.0, 2.0, 2.0, 1.0)
+    >>> round(a, 6), round(b, 6), round(offset, 6), round(multiplier, 6)
+    (3.0, -3.0, 1.0, 1.5)
+    """
     return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
                              ("a", "b", "offset", "multiplier"), backend="math")
 
 
 @cache
 def quintic_hermite():
-    """``(h, p0, v0, u0, p1, v1, u1) -> (c3, c4, c5)`` per axis, NumPy back end (broadcasts)."""
+    """``(h, p0, v0, u0, p1, v1, u1) -> (c3, c4, c5)`` per axis, NumPy back end (broadcasts).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> c3, c4, c5 = kernels.quintic_hermite()(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    >>> round(float(c3), 6), round(float(c4), 6), round(float(c5), 6)
+    (10.0, -15.0, 6.0)
+    """
     return symbolic.generate(symbolic.quintic_hermite(), ("h", "p0", "v0", "u0", "p1", "v1", "u1"),
                              ("c3", "c4", "c5"))
 
@@ -151,7 +253,15 @@ def _matrix_kernel(derivation, args, name):
 
 @cache
 def slack_basis():
-    """``(beta, h, sigma) -> (4, 4[, n])``: derivative ``n`` (row) of basis function ``j``."""
+    """``(beta, h, sigma) -> (4, 4[, n])``: derivative ``n`` (row) of basis function ``j``.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> rows = kernels.slack_basis()(1.0, 2.0, np.array([0.0, 1.0, 2.0]))
+    >>> rows.shape
+    (4, 4, 3)
+    """
     f = symbolic.generate(symbolic.slack_arc(), ("beta", "h", "sigma"), "derivatives")
 
     def call(beta, h, sigma):
@@ -165,7 +275,17 @@ def slack_basis():
 
 @cache
 def slack_boundary():
-    """``(beta, h) -> (M0, Mh, G, G2)``: basis derivatives 0..3 at both ends and Gram matrices."""
+    """``(beta, h) -> (M0, Mh, G, G2)``: basis derivatives 0..3 at both ends and Gram matrices.
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> M0, Mh, G, G2 = kernels.slack_boundary()(1.0, 2.0)
+    >>> M0.shape, Mh.shape, G.shape, G2.shape
+    ((4, 4), (4, 4), (4, 4), (4, 4))
+    >>> bool(np.allclose(G, G.T))
+    True
+    """
     d = symbolic.slack_arc()
     fs = [_matrix_kernel(d, ("beta", "h"), n) for n in ("M0", "Mh", "gram", "gram2")]
 
@@ -177,7 +297,15 @@ def slack_boundary():
 
 @cache
 def saturated_integrals():
-    """``(x, h) -> (V_along, V_across, P_along, P_across)`` for ``h > 0`` (NumPy)."""
+    """``(x, h) -> (V_along, V_across, P_along, P_across)`` for ``h > 0`` (NumPy).
+
+    Examples
+    --------
+    >>> from primitives import kernels
+    >>> parts = kernels.saturated_integrals()(0.0, 1.0)
+    >>> len(parts)
+    4
+    """
     return symbolic.generate(symbolic.saturated_arc(), ("x", "h"),
                              ("velocity_along", "velocity_across", "position_along",
                               "position_across"))

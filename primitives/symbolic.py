@@ -55,6 +55,17 @@ class Derivation:
         Intermediate equations in the order they are used.
     result : Mapping[str, sympy.Expr]
         The closed forms the numeric code is generated from.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.cubic_bvp()
+    >>> d.name
+    'two-point boundary value problem'
+    >>> sorted(d.result), sorted(d.steps)[:3]
+    (['a', 'b', 'energy'], ['boundary_conditions', 'solution'])
+    >>> d["a"] == d.result["a"]
+    True
     """
 
     name: str
@@ -79,6 +90,17 @@ def unconstrained_arc() -> Derivation:
     ``H = u**2/2 + lam_p*v + lam_v*u``. The costate equations give a constant ``lam_p`` and
     an affine ``lam_v``; stationarity ``dH/du = 0`` gives ``u = -lam_v``, i.e. the control is
     affine in time, ``u = b + a*tau`` with ``tau = t - t0``, and the position is a cubic.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.unconstrained_arc()
+    >>> d.name
+    'unconstrained arc'
+    >>> sorted(d.result)
+    ['control', 'energy', 'jerk', 'position', 'velocity']
+    >>> d["control"]
+    a*tau + b
     """
     t, t0 = sp.symbols("t t_0", real=True)
     tau = sp.Symbol("tau", nonnegative=True)
@@ -118,6 +140,19 @@ def cubic_bvp() -> Derivation:
     Given ``p(t0) = p0, v(t0) = v0, p(t0 + T) = p1, v(t0 + T) = v1``, solve the linear
     equations for ``(a, b)``; the result is written in the offsets
     ``dp = p1 - p0 - v0*T`` (position error of coasting) and ``dv = v1 - v0``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.cubic_bvp()
+    >>> d.name
+    'two-point boundary value problem'
+    >>> sorted(d.result)
+    ['a', 'b', 'energy']
+    >>> d["a"]
+    6*(T*dv - 2*dp)/T**3
+    >>> d["b"]
+    2*(-T*dv + 3*dp)/T**2
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -153,6 +188,17 @@ def cubic_bvp_weights() -> Derivation:
     ``energy_dp_dp |dp|**2 + energy_dp_dv dp.dv + energy_dv_dv |dv|**2``: a whole flock needs
     the seven weights once per boid (not per axis) and three dot products.
     ``*_residual`` (each form minus the :func:`cubic_bvp` result) are zero.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.cubic_bvp_weights()
+    >>> d.name
+    'two-point boundary value problem: weights on the offsets'
+    >>> sorted(d.result)
+    ['a_dp', 'a_dv', 'b_dp', 'b_dv', 'energy_dp_dp', 'energy_dp_dv', 'energy_dv_dv']
+    >>> d["a_dp"], d["a_dv"]
+    (-12/T**3, 6/T**2)
     """
     bvp = cubic_bvp()
     s = bvp.symbols
@@ -191,6 +237,17 @@ def fixed_position_free_velocity() -> Derivation:
     Transversality for a free ``v(t0 + T)`` is ``lambda_v(t0 + T) = 0``, i.e. ``u = 0`` at the
     end: ``b + a*T = 0``. With ``p(t0 + T) = p1`` and ``dp = p1 - p0 - v0*T`` this gives
     ``a = -3*dp/T**3``, ``b = 3*dp/T**2``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.fixed_position_free_velocity()
+    >>> d.name
+    'fixed terminal position, free terminal velocity'
+    >>> sorted(d.result)
+    ['a', 'b', 'energy']
+    >>> d["a"], d["b"]
+    (-3*dp/T**3, 3*dp/T**2)
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -217,6 +274,17 @@ def free_position_fixed_velocity() -> Derivation:
 
     Transversality for a free ``p(t0 + T)`` is ``lambda_p = 0`` (it is constant), so ``a = 0``
     and the control is the constant ``b = dv/T`` with ``dv = v1 - v0``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.free_position_fixed_velocity()
+    >>> d.name
+    'free terminal position, fixed terminal velocity'
+    >>> sorted(d.result)
+    ['a', 'b', 'energy']
+    >>> d["a"], d["b"]
+    (0, dv/T)
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -251,6 +319,15 @@ def tracking_entry() -> Derivation:
     axes). ``r`` is the neighbourhood centre for task tracking and a neighbour's predicted
     position for safety tracking (then ``D = 2R``). The symbols ``r, r', r''`` stand for the
     values at ``t1``; when ``r`` is polynomial, ``q`` is a polynomial in ``T``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.tracking_entry()
+    >>> d.name
+    'cubic entry into a tracking arc'
+    >>> sorted(d.result)
+    ['a', 'b', 'energy', 'offset']
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -286,6 +363,17 @@ def terminal_touch() -> Derivation:
     coast would end outside. For a lower bound (safety, ``|s| >= 2R``) the multiplier of
     ``-psi <= 0`` is ``-nu``, which is ``>= 0`` exactly when ``|W| <= 2R``; the same closed
     form serves both. ``Wn`` stands for ``|W|``, which makes the result hold in any dimension.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.terminal_touch()
+    >>> d.name
+    'terminal touch of a sphere at the end of the horizon'
+    >>> sorted(d.result)
+    ['a', 'b', 'energy', 'multiplier', 'offset']
+    >>> d["multiplier"]
+    -3*(D - W_n)/(2*D*T**3)
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -325,6 +413,17 @@ def coast() -> Derivation:
 
     Problem 1 has no terminal cost, so ``lambda(tf) = 0``: ``lambda_p = a = 0`` and
     ``lambda_v(tf) = -(b + a*T) = 0``, hence ``a = b = 0`` and ``u = 0`` on the whole arc.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.coast()
+    >>> d.name
+    'coast (free terminal state)'
+    >>> sorted(d.result)
+    ['control', 'energy', 'position', 'velocity']
+    >>> d["position"]
+    p_0 + tau*v_0
     """
     arc = unconstrained_arc()
     s = arc.symbols
@@ -350,6 +449,15 @@ def quintic_hermite() -> Derivation:
     energy checks along the recorded motion stay root-finding problems. With
     ``x(tau) = p0 + v0 tau + u0 tau**2 / 2 + c3 tau**3 + c4 tau**4 + c5 tau**5`` the three
     end conditions at ``tau = h`` are linear in ``(c3, c4, c5)``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.quintic_hermite()
+    >>> d.name
+    'quintic Hermite interpolant'
+    >>> sorted(d.result)
+    ['c3', 'c4', 'c5', 'position']
     """
     tau, h = sp.symbols("tau h", real=True, positive=True)
     p0, v0, u0, p1, v1, u1 = sp.symbols("p_0 v_0 u_0 p_1 v_1 u_1", real=True)
@@ -384,6 +492,15 @@ def tracking_arc() -> Derivation:
     zero relative velocity, ``s' = 0``, and ``w = 0``): then ``s'' = 0`` and ``u_i = r''``
     -- ``c_i''`` on the task arc, ``u_j`` on the safety arc (``r = p_j``, ``D = 2R``).
     The identities use 2-D symbols but only dot products, so they hold in any dimension.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.tracking_arc()
+    >>> d.name
+    'tracking arcs of |s| = D'
+    >>> sorted(d.result)
+    ['control_general', 'control_held']
     """
     t = sp.Symbol("t", real=True)
     D = sp.Symbol("D", positive=True)
@@ -457,6 +574,17 @@ def slack_arc() -> Derivation:
     ``p_p = c - c''''/alpha + ...`` (checked for degree 7); for a centre of degree <= 3 it is
     ``c`` itself, the case the numeric arc supports. The exact energy uses the Gram matrices
     ``G[j,k] = int_0^h phi_j phi_k`` and ``G2`` of the second derivatives.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.slack_arc()
+    >>> d.name
+    'slack (penalty) arc of the soft task constraint'
+    >>> sorted(d.result)
+    ['M0', 'Mh', 'basis', 'beta', 'derivatives', 'gram', 'gram2', 'particular']
+    >>> d["beta"]
+    sqrt(2)*alpha**(1/4)/2
     """
     sig = sp.Symbol("sigma", nonnegative=True)
     h = sp.Symbol("h", positive=True)
@@ -531,6 +659,17 @@ def saturated_arc() -> Derivation:
     ``int w/|w| dtau = a_hat sqrt(x**2 + h**2) + e_perp h asinh(x/h)`` and once more
     ``a_hat (x sqrt(x**2+h**2) + h**2 asinh(x/h))/2 + e_perp h (x asinh(x/h) - sqrt(x**2+h**2))``.
     ``asinh(z) = log(z + sqrt(z**2 + 1))`` is the log form. The energy is ``u_max**2 T/2``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.saturated_arc()
+    >>> d.name
+    'control-saturated arc'
+    >>> sorted(d.result)
+    ['energy', 'position_across', 'position_along', 'velocity_across', 'velocity_along']
+    >>> d["energy"]
+    T*u_max**2/2
     """
     x = sp.Symbol("x", real=True)
     h = sp.Symbol("h", positive=True)
@@ -566,6 +705,15 @@ def speed_limit_arc() -> Derivation:
     ``u = -lambda_v - mu v``; ``v.u = 0`` fixes ``mu = -lambda_v.v/|v|**2``, so ``u`` is
     minus the part of ``lambda_v`` perpendicular to ``v``: turning at constant speed.
     The costates obey ``lambda_p' = 0``, ``lambda_v' = -lambda_p - mu u``.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.speed_limit_arc()
+    >>> d.name
+    'speed-limit arc'
+    >>> sorted(d.result)
+    ['control', 'multiplier']
     """
     v, lv, lp, u = _vec("v"), _vec("lambda_v"), _vec("lambda_p"), _vec("u")
     mu = sp.Symbol("mu", real=True)
@@ -595,6 +743,15 @@ def tangency() -> Derivation:
     ``s = p - c(t)``, ``s' = v - c'(t)``, state ``x = (p, v)`` (2-D symbols; only dot
     products appear). The paper's ``dN/dt`` and ``dN/dx`` are reproduced by differentiation
     (``*_minus_paper`` are zero).
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.tangency()
+    >>> d.name
+    'tangency conditions at entry to a task-tracking arc'
+    >>> sorted(d.result)
+    ['N', 'dNdt', 'dNdx', 'second_order']
     """
     t = sp.Symbol("t", real=True)
     D = sp.Symbol("D", positive=True)
@@ -633,6 +790,17 @@ def theorem_1() -> Derivation:
     condition is exactly ``|u(t1+) - u(t1-)|**2 = 0``. Neither ``pi`` nor the arc-side
     relation between ``u+`` and ``lambda_v+`` is needed. (The paper's printed
     ``lambda(t1-) = lambda(t1+) = pi dN/dx`` does not lead here.)
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> d = symbolic.theorem_1()
+    >>> d.name
+    'Theorem 1: control continuity at entry to a constrained arc'
+    >>> sorted(d.result)
+    ['reduced', 'residual']
+    >>> d["residual"]
+    0
     """
     tg = tangency()
     p, v, t, c = tg.symbols["p"], tg.symbols["v"], tg.symbols["t"], tg.symbols["c"]
@@ -690,6 +858,14 @@ def polynomial_weights(derivation: Derivation, output: str, variable: str,
     ``linear_in``, return the ascending float coefficients of each ``w_X`` in ``variable``.
     This is how polynomial arithmetic on coefficient arrays (e.g. the junction polynomial
     ``q(T)`` for a polynomial reference) is generated from a derivation.
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> w_p0, w_v0, *rest = symbolic.polynomial_weights(symbolic.tracking_entry(), "offset", "T",
+    ...                                                 ("p0", "v0", "r", "dr", "ddr"))
+    >>> w_p0, w_v0
+    ((1.0,), (0.0, 0.3333333333333333))
     """
     expr = sp.expand(derivation.result[output])
     var = derivation.symbols[variable]
@@ -735,6 +911,14 @@ def generate(derivation: Derivation, args: tuple[str, ...], outputs, *, backend:
     backend : {"numpy", "math"}
         ``numpy`` broadcasts over arrays; ``math`` is for plain floats on the scalar path.
         Small integer powers are printed as products (see ``_multiply_out_powers``).
+
+    Examples
+    --------
+    >>> from primitives import symbolic
+    >>> f = symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b"), backend="math")
+    >>> a, b = f(2.0, 1.0, 0.0)
+    >>> round(a, 6), round(b, 6)
+    (-1.5, 1.5)
     """
     from sympy.printing.numpy import NumPyPrinter
     from sympy.printing.pycode import PythonCodePrinter
