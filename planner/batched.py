@@ -64,6 +64,20 @@ def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
     -------
     list of Plan
         ``plans[i]`` is what ``plan(p0[i], v0[i], ...)`` returns.
+
+    Examples
+    --------
+    >>> from planner import Params, plan, plan_many
+    >>> from primitives import Trajectory
+    >>> params = Params(R=0.25, D=1.0, k=6, alpha=10.0, horizon=3.0)
+    >>> centre = Trajectory.coast(0.0, 3.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> p0 = np.array([[0.5, 0.0], [-0.5, 0.0]]); v0 = np.array([[0.0, 0.5], [1.0, 0.0]])
+    >>> plans = plan_many(p0, v0, t0=0.0, centres=[centre, centre], params=params)
+    >>> [(p.status, round(p.energy, 4)) for p in plans]
+    [('optimal', 0.2038), ('optimal', 0.0)]
+    >>> one = plan(p0[0], v0[0], t0=0.0, centre=centre, params=params)
+    >>> round(one.energy, 4) == round(plans[0].energy, 4)
+    True
     """
     P0 = finite_array("p0", p0, ndim=2)
     N, d = P0.shape

@@ -89,10 +89,9 @@ class HybridPlanner:
         neighbour on the same side. ``False`` plans every call from scratch.
     local_search : bool
         Improve touch-set plans with safety points by the drop search
-        (:mod:`planner.drop_search`, see :func:`planner.plan`). Off by default here: in the
-        default flock (N = 100, 2 s, 3 seeds) it took 2.1x the planner time and the energy
-        per boid did not fall (+1.7 % on average), while :func:`planner.plan` alone has it
-        on (see ``docs/flock.md``).
+        (:mod:`planner.drop_search`, see :func:`planner.plan`). Off by default here, on in
+        :func:`planner.plan` alone: in a flock it costs planner time without making the
+        flight cheaper (the measurements are in ``docs/flock.md``, "Drop search").
     """
 
     params: Any

@@ -8,8 +8,8 @@ touches that neighbour later (often at the horizon's end), or passes between two
 neighbours. Re-linearising the half-spaces at the touch moves them only locally, and a
 point with a positive multiplier is never dropped, so the iteration ends in a plan that
 is feasible and a local optimum of its own active set, but can cost several times the
-optimum (measured on replans recorded in flocks: up to 8x the direct-transcription
-optimum, which the same exchange reaches when started from the optimum's touch points).
+optimum, which the same exchange reaches when started from the optimum's touch points (the
+gaps measured on the flock's hardest replans are in ``docs/replan_optimality.md``).
 
 :func:`drop_search` is the standard remedy, a descent over active sets: from the plan's
 touch points, each safety point in turn is removed, and the exchange iteration is run

@@ -48,8 +48,9 @@ method, through one of two small protocols:
   keeps safety against the neighbours it is given.
 
   Plans are stored as padded piece arrays with a version per boid, and what is derived from
-  them is cached on the versions (see :class:`_Planning`), so the loop costs well under a
-  millisecond per plan (``benchmarks/bench_flock.py``).
+  them is cached on the versions (see :class:`_Planning`), so the loop's own cost per plan
+  is small against the planner's (measured by ``benchmarks/bench_flock.py``, see
+  ``docs/flock.md``).
 
 * a **reactive controller** (:class:`ReactiveController`): ``control(positions,
   velocities, neighbours) -> u`` for the whole flock, held constant over each step of
@@ -780,6 +781,19 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
         pieces, the events (``replan`` with its reason and status, ``switch``, ``slack``,
         ``infeasible``), the metrics (:func:`planner.metrics.compute_metrics`, exact
         distances and energies) and ``config.to_dict()`` plus the controller's name.
+
+    Examples
+    --------
+    >>> from planner import FlockConfig, simulate
+    >>> config = FlockConfig(n=6, k=2, R=0.25, D=1.5, alpha=10.0, v_max=2.0, u_max=5.0,
+    ...                      horizon=2.0, replan_period=0.5, duration=1.0)
+    >>> result = simulate(config)
+    >>> result.positions.shape, float(result.times[-1])
+    ((9, 6, 2), 1.0)
+    >>> result.metrics["collisions"], round(result.metrics["min_distance"] / (2 * config.R), 3)
+    (0, 1.08)
+    >>> result.events[0].kind
+    'replan'
     """
     if not isinstance(config, FlockConfig):
         raise TypeError(f"config must be a FlockConfig, got {type(config).__name__}")

@@ -108,8 +108,8 @@ class FlockConfig:
     local_search : bool
         Improve every touch-set plan with safety points by the drop search
         (:mod:`planner.drop_search`): cheaper plans at more planner time (off by default:
-        in the default flock at N = 100 it took 2.1x the planner time and the energy per
-        boid did not fall; see ``docs/flock.md``).
+        in a flock it costs planner time without making the flight cheaper; the
+        measurements are in ``docs/flock.md``, "Drop search").
     workers : int
         Processes that plan the boids of one colour batch in parallel (``order =
         "sequential"``; the batch's boids all plan against the plans from before the batch,
@@ -133,6 +133,22 @@ class FlockConfig:
     initial : (positions, velocities) or None
         Initial state, two arrays of shape (n, d); default :func:`initial_flock`, and then
         ``heading_spread`` and ``speed_spread`` are ignored.
+
+    Examples
+    --------
+    >>> from planner import FlockConfig
+    >>> config = FlockConfig(n=10, k=3, R=0.25, D=1.5, alpha=10.0, v_max=2.0, u_max=5.0,
+    ...                      horizon=2.0, replan_period=0.5, duration=2.0)
+    >>> config.dt, config.topology, config.terminal
+    (None, 'knn', 'free')
+    >>> params = config.params()
+    >>> params.R, params.D, params.k, params.horizon
+    (0.25, 1.5, 3, 2.0)
+    >>> FlockConfig(n=10, k=10, R=0.25, D=1.5, alpha=10.0, v_max=None, u_max=None, horizon=2.0,
+    ...             replan_period=0.5, duration=2.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: k must be ...
     """
 
     n: int
@@ -220,8 +236,8 @@ class FlockConfig:
         neighbouring discs), headings spread over +-60 degrees and speeds over 0.5 .. 1.5
         m/s (initial polarization about 0.84); slack weight alpha = 10, event replanning
         every 0.5 s at most over a 2 s horizon, sequential colour batches, k-NN topology.
-        Over seeds 0-19 it ends at polarization 0.95 on average without a collision
-        (docs/flock.md).
+        Its outcomes over many seeds (polarization, collisions) are measured in
+        ``docs/flock.md``.
         """
         return cls(n=20, k=6, R=0.25, D=1.5, heading_spread=np.pi / 3, speed_spread=0.5,
                    grid_spacing=4.0, duration=10.0)

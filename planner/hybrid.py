@@ -223,6 +223,23 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
         ``trajectory`` over ``[t0, tf]``, exact energy, slack cost, status, message, arc
         kinds and junctions, the exact constraint extremes ``max_constraint`` and the
         active ``touch_points``.
+
+    Examples
+    --------
+    >>> from planner import Params, plan
+    >>> from primitives import Trajectory
+    >>> params = Params(R=0.25, D=1.0, k=6, alpha=10.0, horizon=3.0)
+    >>> centre = Trajectory.coast(0.0, 3.0, p0=[0.0, 0.0], v0=[1.0, 0.0])
+    >>> result = plan([0.5, 0.0], [0.0, 0.5], t0=0.0, centre=centre, params=params)
+    >>> result.status, result.kinds
+    ('optimal', ('cubic',))
+    >>> round(result.energy, 4), result.max_constraint.task <= 1e-7
+    (0.2038, True)
+    >>> neighbour = Trajectory.coast(0.0, 3.0, p0=[3.0, 0.3], v0=[-0.5, 0.0])
+    >>> safe = plan([0.5, 0.0], [0.0, 0.5], t0=0.0, centre=centre, params=params,
+    ...             neighbours=[neighbour])
+    >>> safe.status, round(safe.energy, 4), safe.max_constraint.safety <= 1e-7
+    ('optimal', 0.2546, True)
     """
     problem = prepare(p0, v0, t0=t0, centre=centre, params=params, neighbours=neighbours,
                       horizon=horizon, terminal=terminal)

@@ -1,7 +1,7 @@
 """k-nearest-neighbour neighbourhoods of a flock and the graphs built on them.
 
 The neighbourhood N_i of boid i is the set of its k nearest other boids (distance agnostic,
-DESIGN.md section 1). This module answers the questions the flock loop and the metrics ask
+as in the paper). This module answers the questions the flock loop and the metrics ask
 about those sets:
 
 * :func:`knn` -- the neighbours of every boid, found with a KD-tree in O(N log N), the boid

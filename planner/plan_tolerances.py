@@ -150,7 +150,7 @@ TANGENT_RESIDUAL_RTOL: float = 1e-7
 GRAM_RIDGE: float = 1e-13
 
 #: Gram matrices of touch-point sets kept for reuse (a replan solves the same set several
-#: times: about 40 % of the solves on replayed flock calls).
+#: times; how often is measured in ``docs/flock.md``).
 GRAM_CACHE: int = 1024
 
 #: Two boids closer than this (m) at ``t0`` are coincident: the input is rejected.
@@ -166,8 +166,8 @@ DROP_PASSES: int = 2
 
 #: The drop search keeps a plan only when it is cheaper than the one it replaces by more
 #: than this fraction of its energy (smaller savings, which re-touching a dropped point at
-#: a slightly better tangency often gives, are not worth another pass: on the replans of
-#: ``benchmarks/replan_gap.py`` 1e-6 and 1e-3 saved the same, 1e-3 in 5 % less time).
+#: a slightly better tangency often gives, are not worth another pass; the measurement
+#: behind the value is in ``docs/flock.md``).
 DROP_RTOL: float = 1e-3
 
 #: When no plan keeps safety over the whole horizon, the planner looks for one that keeps it

@@ -1,7 +1,7 @@
 """Figures of a flock simulation, each with a pure-data twin.
 
 Every figure function ``plot_x(result, ...)`` draws exactly the arrays that its twin
-``x_data(result, ...)`` returns (DESIGN.md convention 10), so what a figure shows can be
+``x_data(result, ...)`` returns (every figure has a pure-data twin), so what a figure shows can be
 tested without looking at pixels. Matplotlib is imported only when a figure is drawn, and
 only through its object-oriented API (``matplotlib.figure.Figure`` with an Agg canvas): no
 pyplot state, no global backend switch. Without the ``plot`` extra the figure functions

@@ -563,9 +563,9 @@ def slack_arc() -> Derivation:
     ``g > 0`` the least slack is ``eta**2 = g``, so the running cost is
     ``|u|**2/2 + (alpha/2)*(|s|**2 - D**2)``. Then ``lambda_p' = -alpha*s``,
     ``lambda_v' = -lambda_p``, ``u = -lambda_v``, hence ``u'' = -alpha*s`` and
-    ``s'''' = -alpha*s - c''''``: DESIGN's equation, and DESIGN's ``beta = (alpha/4)**(1/4)``
-    (the roots of ``r**4 = -alpha`` are ``beta*(+-1 +- i)``) -- the paper's cost and DESIGN's
-    scaling agree.
+    ``s'''' = -alpha*s - c''''``, whose characteristic roots ``r**4 = -alpha`` are
+    ``beta*(+-1 +- i)`` with ``beta = (alpha/4)**(1/4)`` (:func:`primitives.slack.slack_beta`):
+    the scaling of the penalty follows from the paper's cost.
 
     The homogeneous solution is written in the bounded basis (``sigma`` in ``[0, h]``)
     ``phi = [e^{-beta sigma} cos, e^{-beta sigma} sin, e^{beta(sigma-h)} cos,

@@ -238,7 +238,7 @@ def safety_touch_example() -> PlanningCase:
                         "safety")
 
 
-UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="DESIGN.md: the "
+UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="docs/design.md: the "
                     "four primitives hold s fixed, so they can be suboptimal where the "
                     "optimum slides along the circle; measure how much.",
                     statement=UNCERTIFIED_STATEMENT, check=check_uncertified,
