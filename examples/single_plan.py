@@ -22,7 +22,8 @@ def main() -> None:
                   neighbours=[neighbour])
     print(f"status {result.status}, arcs {result.kinds}, energy {result.energy:.4f}")
     worst = result.max_constraint
-    print(f"largest task violation {worst.task:.1e}, safety {worst.safety:.1e}")
+    # g = |p - c|^2 - D^2 <= 0 and |p - p_j|^2 - 4R^2 >= 0 along the plan, found exactly
+    print(f"largest g {worst.task:+.1e} m^2, smallest safety margin {worst.safety:+.1e} m^2")
 
     t = np.linspace(0.0, params.horizon, 121 if args.small else 601)
     p, c, q = result.trajectory.position(t), centre.position(t), neighbour.position(t)

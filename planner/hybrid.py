@@ -238,7 +238,7 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
     >>> neighbour = Trajectory.coast(0.0, 3.0, p0=[3.0, 0.3], v0=[-0.5, 0.0])
     >>> safe = plan([0.5, 0.0], [0.0, 0.5], t0=0.0, centre=centre, params=params,
     ...             neighbours=[neighbour])
-    >>> safe.status, round(safe.energy, 4), safe.max_constraint.safety <= 1e-7
+    >>> safe.status, round(safe.energy, 4), safe.max_constraint.safety >= -1e-7
     ('optimal', 0.2546, True)
     """
     problem = prepare(p0, v0, t0=t0, centre=centre, params=params, neighbours=neighbours,

@@ -46,13 +46,53 @@ _BITS = 4  # dyadic grid 1/16: sums and differences of such numbers are exact in
 
 
 def dyadic(lo: float, hi: float, bits: int = _BITS) -> st.SearchStrategy[float]:
-    """Multiples of ``2**-bits`` in ``[lo, hi]`` (exact in binary floating point)."""
+    """Multiples of ``2**-bits`` in ``[lo, hi]`` (exact in binary floating point).
+
+    Parameters
+    ----------
+    lo, hi : float
+        Bounds of the interval (included when they are multiples of ``2**-bits``).
+    bits : int
+        Binary digits after the point.
+
+    Returns
+    -------
+    SearchStrategy of float
+
+    Examples
+    --------
+    >>> from hypothesis import find
+    >>> from verification import strategies as vs
+    >>> find(vs.dyadic(0.0, 1.0), lambda x: x > 0.3)
+    0.3125
+    >>> find(vs.dyadic(0.0, 1.0, bits=1), lambda x: x > 0.3)
+    0.5
+    """
     s = 2 ** bits
     return st.integers(int(np.ceil(lo * s)), int(np.floor(hi * s))).map(lambda n: n / s)
 
 
 def vectors(lo: float, hi: float, bits: int = _BITS) -> st.SearchStrategy[np.ndarray]:
-    """Planar dyadic vectors with both coordinates in ``[lo, hi]``."""
+    """Planar dyadic vectors with both coordinates in ``[lo, hi]``.
+
+    Parameters
+    ----------
+    lo, hi : float
+        Bounds of both coordinates.
+    bits : int
+        Binary digits after the point (see :func:`dyadic`).
+
+    Returns
+    -------
+    SearchStrategy of array, shape (2,)
+
+    Examples
+    --------
+    >>> from hypothesis import find
+    >>> from verification import strategies as vs
+    >>> find(vs.vectors(-1.0, 1.0), lambda v: v[0] > 0.5 and v[1] < -0.5).tolist()
+    [0.5625, -0.5625]
+    """
     return st.tuples(dyadic(lo, hi, bits), dyadic(lo, hi, bits)).map(np.array)
 
 
@@ -77,6 +117,34 @@ def flock_positions(draw, n: int, R: float, layout: str | None = None) -> tuple[
     Layouts: ``grid`` (a jittered lattice with spacing ``s > 2R`` and jitter below
     ``(s - 2R)/2`` per axis: two cells differ in some axis by ``s``), ``chain`` (a jittered
     line), ``ring`` (a circle with chords above ``2R``), ``clusters`` (two lattices far apart).
+
+    Parameters
+    ----------
+    n : int
+        Number of boids, ``>= 1``.
+    R : float
+        Boid radius, ``> 0``.
+    layout : {"grid", "chain", "ring", "clusters"} or None
+        The layout; ``None`` draws one.
+
+    Returns
+    -------
+    SearchStrategy of (array, shape (n, 2), str)
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> from scipy.spatial.distance import pdist
+    >>> @settings(max_examples=10, derandomize=True, database=None, deadline=None)
+    ... @given(vs.flock_positions(5, 0.25))
+    ... def check(drawn):
+    ...     positions, layout = drawn
+    ...     assert positions.shape == (5, 2) and layout in ("grid", "chain", "ring", "clusters")
+    ...     assert pdist(positions).min() >= 2 * 0.25
+    ...
+    >>> check()
     """
     layout = layout or draw(st.sampled_from(["grid", "chain", "ring", "clusters"]))
     if layout in ("grid", "clusters"):
@@ -109,7 +177,38 @@ def flock_positions(draw, n: int, R: float, layout: str | None = None) -> tuple[
 
 @st.composite
 def flocks(draw, profile: Profile, *, min_boids: int = 2, layout: str | None = None) -> Flock:
-    """A safe flock state with random velocities."""
+    """A safe flock state with random velocities.
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.max_boids`` bounds the number of boids.
+    min_boids : int
+        Fewest boids drawn.
+    layout : str or None
+        Layout of :func:`flock_positions` (``None`` draws one).
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.Flock
+        Positions ``(n, 2)``, velocities ``(n, 2)`` with coordinates in ``[-2, 2]``, the radius
+        ``R`` in ``[0.05, 0.5]`` and the layout's name.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> from scipy.spatial.distance import pdist
+    >>> @settings(max_examples=10, derandomize=True, database=None, deadline=None)
+    ... @given(vs.flocks(PROFILES["ci"], min_boids=3))
+    ... def check(flock):
+    ...     n = flock.positions.shape[0]
+    ...     assert 3 <= n <= PROFILES["ci"].max_boids and flock.velocities.shape == (n, 2)
+    ...     assert pdist(flock.positions).min() >= 2 * flock.R
+    ...
+    >>> check()
+    """
     n = draw(st.integers(min_boids, max(min_boids, profile.max_boids)))
     R = draw(st.floats(0.05, 0.5))
     pts, name = draw(flock_positions(n, R, layout))
@@ -119,7 +218,27 @@ def flocks(draw, profile: Profile, *, min_boids: int = 2, layout: str | None = N
 
 def coasting(positions: np.ndarray, velocities: np.ndarray, t0: float,
              t1: float) -> tuple[Trajectory, ...]:
-    """Every boid coasting from its state at ``t0`` until ``t1``."""
+    """Every boid coasting from its state at ``t0`` until ``t1``.
+
+    Parameters
+    ----------
+    positions, velocities : array, shape (n, d)
+        States at ``t0``.
+    t0, t1 : float
+        The interval of the coasts.
+
+    Returns
+    -------
+    tuple of n Trajectory
+        Not a strategy: a helper for the strategies and the claims.
+
+    Examples
+    --------
+    >>> from verification import strategies as vs
+    >>> motions = vs.coasting(np.zeros((2, 2)), np.array([[1.0, 0.0], [0.0, 1.0]]), 0.0, 2.0)
+    >>> len(motions), motions[1].kinds, motions[1].position(2.0).tolist()
+    (2, ('coast',), [0.0, 2.0])
+    """
     return tuple(Trajectory([Coast(t0, t1, p, v)]) for p, v in zip(positions, velocities,
                                                                     strict=True))
 
@@ -156,6 +275,28 @@ def switch_scenes(draw, profile: Profile, kinds=("symmetric", "half-symmetric",
     ``N(0+) = S + P`` with S the stable neighbours (nearer than ``r - 1/2``); far boids stay
     beyond ``r + 1/2``. On the window ``[-SWITCH_WINDOW, SWITCH_WINDOW]`` nothing else
     changes order. Everything is at least ``2R`` apart at ``t = 0``.
+
+    profile : Profile
+        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
+        sizes drawn here do not depend on it.
+    kinds : sequence of {"symmetric", "half-symmetric", "single"}
+        The constructions to draw from.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.SwitchScene
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.switch_scenes(PROFILES["ci"], kinds=("single",)))
+    ... def check(scene):
+    ...     assert scene.t_switch == 0.0 and len(scene.leaving) == len(scene.entering) == 1
+    ...
+    >>> check()
     """
     kind = draw(st.sampled_from(list(kinds)))
     R = draw(dyadic(1 / 16, 3 / 16))
@@ -197,6 +338,29 @@ def random_motion_scenes(draw, profile: Profile) -> SwitchScene:
     """A safe flock at ``t = 0`` whose boids coast or follow a cubic then coast on ``[0, 2]``.
 
     Whatever k-NN switches boid 0 undergoes are found by the exact schedule.
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.max_boids`` bounds the number of boids.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.SwitchScene
+        ``t_switch`` is ``None``: the switches are whatever the motions produce.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.random_motion_scenes(PROFILES["ci"]))
+    ... def check(scene):
+    ...     assert scene.t_switch is None and 1 <= scene.k < len(scene.motions)
+    ...     assert all(m.t0 == 0.0 and m.t1 == 2.0 for m in scene.motions)
+    ...
+    >>> check()
     """
     fl = draw(flocks(profile, min_boids=3, layout=draw(st.sampled_from(["grid", "chain"]))))
     n = fl.positions.shape[0]
@@ -231,6 +395,31 @@ def boundary_scenes(draw, profile: Profile, kinds=("chord", "generic")) -> Switc
     ``|p - c(0+)| = |p - c(0-)|`` although ``c`` jumps (a chord of the circle): the switch is
     not symmetric. ``generic``: the entering boid is the leaving one turned a quarter turn,
     stable offsets at random.
+
+    profile : Profile
+        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
+        sizes drawn here do not depend on it.
+    kinds : sequence of {"chord", "generic"}
+        The constructions to draw from.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.SwitchScene
+        With ``D`` set to the boid's distance from its centre before the switch.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.boundary_scenes(PROFILES["ci"]))
+    ... def check(scene):
+    ...     boid, others = scene.motions[0], scene.motions[1:scene.k + 1]
+    ...     c = np.mean([m.position(-0.01) for m in others], axis=0)
+    ...     assert abs(np.linalg.norm(boid.position(-0.01) - c) - scene.D) < 1e-9
+    ...
+    >>> check()
     """
     kind = draw(st.sampled_from(list(kinds)))
     R = draw(dyadic(1 / 16, 3 / 16))
@@ -282,6 +471,31 @@ def coast_scenes(draw, profile: Profile, kinds=("free", "matched")) -> CoastScen
     final velocities average exactly to the boid's. The boid's velocity is
     ``c'(0) + delta`` with ``delta . c'(0) >= 0``, ``delta != 0``, hence ``|v| > |c'(0)|``;
     it starts at ``c(0) + s0`` with ``D = |s0| + margin``.
+
+    profile : Profile
+        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
+        sizes drawn here do not depend on it.
+    kinds : sequence of {"free", "matched"}
+        The constructions to draw from.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.CoastScene
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.coast_scenes(PROFILES["ci"]))
+    ... def check(scene):
+    ...     c = np.mean([n.position(0.0) for n in scene.neighbours], axis=0)
+    ...     cdot = np.mean([n.velocity(0.0) for n in scene.neighbours], axis=0)
+    ...     assert np.linalg.norm(scene.boid.position(0.0) - c) < scene.D
+    ...     assert np.linalg.norm(scene.boid.velocity(0.0)) > np.linalg.norm(cdot)
+    ...
+    >>> check()
     """
     kind = draw(st.sampled_from(list(kinds)))
     k = draw(st.integers(1, 4))
@@ -318,6 +532,32 @@ def speed_fields(draw, profile: Profile, kinds=("equal-speeds", "consensus")) ->
     neighbour an earlier boid (connected); every velocity a quarter-turn multiple of one
     vector, so all speeds are equal and ``|c_i'| = |v_{N_i}| = |v_i|`` exactly.
     ``consensus``: any k, every boid the same velocity.
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.max_boids`` bounds the number of boids.
+    kinds : sequence of {"equal-speeds", "consensus"}
+        The constructions to draw from.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.SpeedField
+        Velocities ``(n, 2)`` and the fixed neighbour table ``(n, k)``.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.speed_fields(PROFILES["ci"]))
+    ... def check(field):
+    ...     speeds = np.linalg.norm(field.velocities, axis=1)
+    ...     centre_speeds = np.linalg.norm(field.velocities[field.neighbours].mean(axis=1), axis=1)
+    ...     assert np.allclose(speeds, centre_speeds)
+    ...
+    >>> check()
     """
     kind = draw(st.sampled_from(list(kinds)))
     n = draw(st.integers(2, max(2, profile.max_boids)))
@@ -336,7 +576,34 @@ def speed_fields(draw, profile: Profile, kinds=("equal-speeds", "consensus")) ->
 @st.composite
 def task_flocks(draw, profile: Profile, layouts=("grid", "chain", "ring", "clusters"),
                 max_ring: int = 16) -> TaskFlock:
-    """A safe flock and k (the check sets D so that every task constraint holds)."""
+    """A safe flock and k (the check sets D so that every task constraint holds).
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.max_boids`` bounds the number of boids (rings may hold up to ``max_ring``).
+    layouts : sequence of str
+        Layouts of :func:`flock_positions` to draw from.
+    max_ring : int
+        Largest ring drawn.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.TaskFlock
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.task_flocks(PROFILES["ci"], layouts=("grid", "chain")))
+    ... def check(flock):
+    ...     n = flock.positions.shape[0]
+    ...     assert 1 <= flock.k < n and flock.layout in ("grid", "chain")
+    ...
+    >>> check()
+    """
     layout = draw(st.sampled_from(list(layouts)))
     hi = max(max_ring, profile.max_boids) if layout == "ring" else max(3, profile.max_boids)
     n = draw(st.integers(3, hi))
@@ -348,7 +615,33 @@ def task_flocks(draw, profile: Profile, layouts=("grid", "chain", "ring", "clust
 
 @st.composite
 def consensus_flocks(draw, profile: Profile) -> ConsensusFlock:
-    """A safe flock at ``t1 = 0``, all boids with one velocity, every task constraint slack."""
+    """A safe flock at ``t1 = 0``, all boids with one velocity, every task constraint slack.
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.max_boids`` bounds the number of boids.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.ConsensusFlock
+        Positions, the common velocity, k, R, D (above every boid's distance from its centre and
+        at least 2R) and a horizon.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> from planner.neighbourhoods import knn, neighbourhood_centres
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.consensus_flocks(PROFILES["ci"]))
+    ... def check(flock):
+    ...     centres = neighbourhood_centres(flock.positions, knn(flock.positions, flock.k))
+    ...     assert np.linalg.norm(flock.positions - centres, axis=1).max() < flock.D
+    ...
+    >>> check()
+    """
     from planner.neighbourhoods import knn, neighbourhood_centres
 
     fl = draw(flocks(profile, min_boids=2, layout=draw(st.sampled_from(["grid", "chain",
@@ -373,6 +666,34 @@ def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
     towards the boid's straight-line path; ``limits``: speed and control limits are added,
     the speed limit above the initial speed; ``entry``: the boid moves outward fast enough
     to cross its circle within the horizon if it coasted. Everything else is drawn freely.
+
+    profile : Profile
+        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
+        sizes drawn here do not depend on it.
+    kinds : sequence of {"task", "safety", "limits", "entry"}
+        The constructions to draw from.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.PlanningCase
+        ``params`` holds the keyword arguments of :class:`planner.params.Params`.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> from planner import Params, plan
+    >>> from verification.planning import case_centre
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.planning_cases(PROFILES["ci"], kinds=("task",)))
+    ... def check(case):
+    ...     result = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case),
+    ...                   params=Params(**case.params), neighbours=case.others)
+    ...     assert result.status in ("optimal", "feasible")
+    ...     assert result.max_constraint.task <= 1e-6 and result.max_constraint.safety >= -1e-6
+    ...
+    >>> check()
     """
     from .cases import PlanningCase
 
@@ -432,6 +753,31 @@ def fixed_flock_runs(draw, profile: Profile):
     ``[1.05, 2]``, and at least ``2.5 R`` (a small D packs the boids, so safety becomes
     active). k is at least ``ceil(n / 2)``, so the frozen graph is connected (two boids each
     with k >= n/2 neighbours share one).
+
+    Parameters
+    ----------
+    profile : Profile
+        ``profile.sim_boids`` bounds the number of boids, ``profile.sim_duration`` is the
+        simulated time.
+
+    Returns
+    -------
+    SearchStrategy of verification.cases.FlockRun
+        ``config`` holds the keyword arguments of :class:`planner.flock_config.FlockConfig`.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> from verification import strategies as vs
+    >>> from verification.profiles import PROFILES
+    >>> from planner import FlockConfig
+    >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
+    ... @given(vs.fixed_flock_runs(PROFILES["ci"]))
+    ... def check(run):
+    ...     config = FlockConfig(**run.config)
+    ...     assert config.topology == "fixed" and 2 * config.k >= config.n
+    ...
+    >>> check()
     """
     from planner.neighbourhoods import knn, neighbourhood_centres
 
