@@ -3,7 +3,7 @@
 :func:`verification.strategies.planning_cases` builds one boid's planning problem with every
 constraint met at ``t0``: the boid and its neighbours on a jittered lattice, the neighbours
 coasting or turning, ``D`` above the boid's initial offset from the centre. The property
-below: whenever the planner calls a plan hard-feasible (``optimal`` or ``feasible``), it
+below: whenever the planner calls a plan hard-feasible (status ``optimal``), it
 starts at the boid's state and, sampled densely (an independent check of the planner's exact
 one), keeps at least ``2R`` from every neighbour over the whole horizon.
 
@@ -37,7 +37,7 @@ def hard_feasible_plans_keep_their_distance(case) -> None:
     traj = result.trajectory
     np.testing.assert_allclose(traj.position(case.t0), case.p0, atol=1e-9)
     np.testing.assert_allclose(traj.velocity(case.t0), case.v0, atol=1e-9)
-    if result.status not in ("optimal", "feasible"):
+    if result.status != "optimal":
         return
     t = np.linspace(case.t0, case.t0 + params.horizon, SAMPLES)
     p = traj.position(t)

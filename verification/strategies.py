@@ -690,7 +690,7 @@ def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
     ... def check(case):
     ...     result = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case),
     ...                   params=Params(**case.params), neighbours=case.others)
-    ...     assert result.status in ("optimal", "feasible")
+    ...     assert result.status == "optimal"
     ...     assert result.max_constraint.task <= 1e-6 and result.max_constraint.safety >= -1e-6
     ...
     >>> check()
