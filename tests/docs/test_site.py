@@ -13,8 +13,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 def test_site_builds_without_warnings(tmp_path):
     pytest.importorskip("sphinx", reason="sphinx is in the docs extra (pip install -e '.[docs]')")
-    pytest.importorskip("numpydoc", reason="numpydoc is in the docs extra")
-    pytest.importorskip("myst_nb", reason="myst-nb is in the docs extra")
     out = tmp_path / "html"
     proc = subprocess.run(
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-E", "-q", "-b", "html",
