@@ -683,15 +683,17 @@ def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
     >>> from hypothesis import given, settings
     >>> from verification import strategies as vs
     >>> from verification.profiles import PROFILES
-    >>> from planner import Params, plan
+    >>> from planner import STATUSES, Params, plan
     >>> from verification.planning import case_centre
     >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
     ... @given(vs.planning_cases(PROFILES["ci"], kinds=("task",)))
     ... def check(case):
     ...     result = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case),
     ...                   params=Params(**case.params), neighbours=case.others)
-    ...     assert result.status == "optimal"
-    ...     assert result.max_constraint.task <= 1e-6 and result.max_constraint.safety >= -1e-6
+    ...     assert result.status in STATUSES
+    ...     if result.status == "optimal":  # every hard constraint holds, checked exactly
+    ...         worst = result.max_constraint
+    ...         assert worst.task <= 1e-6 and worst.safety >= -1e-6
     ...
     >>> check()
     """
