@@ -20,7 +20,8 @@ def test_site_builds_without_warnings(tmp_path):
         cwd=ROOT, capture_output=True, text=True, timeout=300)
     warnings = [line for line in proc.stderr.splitlines() if "WARNING:" in line or "ERROR:" in line]
     assert proc.returncode == 0 and not warnings, proc.stderr[-4000:]
-    for page in ("index", "guide/first_plan", "guide/examples", "api/index", "derivations", "reports", "design",
+    for page in ("index", "guide/first_plan", "guide/examples", "api/index", "derivations",
+                 "reports", "design",
                  "api/generated/primitives.arcs", "api/generated/planner.hybrid",
                  "api/generated/verification.strategies"):
         assert (out / f"{page}.html").is_file(), page
