@@ -26,7 +26,7 @@ from primitives.junctions import junction_polynomial
 
 
 def design_offset(T, p0, v0, r, dr, ddr):
-    """DESIGN.md section 1, typed independently of the derivation."""
+    """The entry offset q(T) in closed form, typed independently of the derivation."""
     return p0 + v0 * T - r + (2 * T / 3) * (dr - v0) - (T**2 / 6) * ddr
 
 
