@@ -34,12 +34,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from primitives import pieces as pc
 from primitives._validate import finite_array, finite_scalar, positive_scalar
 from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
 
 from . import candidates as cd
-from . import pieces as pc
 from . import separation, slack
 from .drop_search import drop_search, seed_normals
 from .feasibility import Check, Problem, check, summary_of
@@ -69,7 +69,7 @@ def _name(j: int) -> str:
 
 
 class _Names:
-    """``names[j]`` of :func:`planner.pieces.stack_on_grid`, built only for a message."""
+    """``names[j]`` of :func:`primitives.pieces.stack_on_grid`, built only for a message."""
 
     __slots__ = ()
 
