@@ -2,7 +2,8 @@
 
 Positions and velocities are arrays of shape (N, d); the seeded initial flock of
 :func:`planner.initial_flock` is planar, so a 3-D start is given as ``initial=(p, v)``.
-The figures of :mod:`planner.plotting` are planar only, so this example prints the metrics.
+The figures of :mod:`planner.plotting` show a 3-D flock projected onto the x-y plane; this
+example prints the metrics.
 
     python examples/flock_3d.py
 """

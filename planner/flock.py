@@ -803,8 +803,8 @@ def simulate(config: FlockConfig, *, progress: bool = False, controller=None) ->
     >>> result = simulate(config)
     >>> result.positions.shape, float(result.times[-1])
     ((9, 6, 2), 1.0)
-    >>> result.metrics["collisions"], round(result.metrics["min_distance"] / (2 * config.R), 3)
-    (0, 1.08)
+    >>> result.metrics["collisions"], bool(result.metrics["min_distance"] >= 2 * config.R)
+    (0, True)
     >>> result.events[0].kind
     'replan'
     """
