@@ -19,10 +19,10 @@ import numpy as np
 
 from . import pieces as pc
 from . import polynomial as poly
-from ._validate import finite_scalar, interval, positive_scalar
 from .arcs import Arc
 from .tolerances import break_tol
 from .trajectory import Trajectory
+from .validation import finite_scalar, interval, positive_scalar
 
 __all__ = [
     "At",

@@ -33,7 +33,7 @@ def _coast(p, v, t0=0.0, t1=T):
 
 def _closest(chk) -> int:
     """The neighbour a check names as coming closest."""
-    return chk.neighbour
+    return chk.safety_neighbour
 
 
 def _problem(p0, v0, centre, neighbours=(), terminal=None, params=PARAMS):

@@ -266,7 +266,9 @@ def test_boxed_in_boid_gets_a_plan_safe_over_the_longest_stretch_that_has_one(x0
               neighbours=[nb])
     assert pl.status == "partial" and not pl.ok, pl.message
     assert pl.safe_until == pytest.approx(expect)
-    assert pl.structure.startswith(f"partial@{expect:g}s:")
+    # the structure in fields: the first stretch's own structure and status
+    assert pl.stretch_status in ("optimal", "slack") and "@" not in pl.structure
+    assert pl.description == f"partial@{expect:g}s:{pl.structure}"
     assert f"first {expect:g} s" in pl.message
     assert pl.trajectory.t0 == 0.0 and pl.trajectory.t1 == pytest.approx(2.0)
     # safe and within the limits up to safe_until (exact closest approach), not after
@@ -308,7 +310,9 @@ def test_boid_in_contact_is_pushed_apart_then_plans_safely(gap, closing, tau):
     nb = Trajectory([Coast(0.0, 2.0, np.array([gap, 0.0]), np.array([-closing, 0.0]))])
     pl = plan([0.0, 0.0], [0.0, 0.0], t0=0.0, centre=_STILL, params=_SEPARATE, neighbours=[nb])
     assert pl.status == "separating" and not pl.ok, pl.message
-    assert pl.structure.startswith(f"separating@{tau:g}s:")
+    assert pl.stretch_status in ("optimal", "slack", "partial") and "@" not in pl.structure
+    assert pl.description.startswith(f"separating@{tau:g}s:")
+    assert pl.description.endswith(pl.structure)
     assert pl.safe_from == pytest.approx(tau) and pl.safe_until == pytest.approx(2.0)
     a = 2.0 * (0.505 - gap + closing * tau) / tau**2
     push = np.linspace(0.0, tau, 9)[:-1]
@@ -439,3 +443,38 @@ def test_solve_problem_without_the_fallbacks_reports_infeasible():
     assert solve_problem(boxed).status == "partial"
     whole = solve_problem(boxed, partial=False)
     assert whole.status == "infeasible" and whole.safe_until is None
+
+
+def _moving_centre() -> Trajectory:
+    return Trajectory([Coast(0.0, 1.0, np.array([0.5, 0.0]), np.array([1.0, 0.0]))])
+
+
+def test_neighbours_none_is_no_neighbours():
+    prm = Params(R=0.1, D=1.0, v_max=2.0, u_max=3.0)
+    args = dict(t0=0.0, centre=_moving_centre(), params=prm)
+    a = plan(np.zeros(2), np.array([0.5, 0.0]), neighbours=None, **args)
+    b = plan(np.zeros(2), np.array([0.5, 0.0]), neighbours=(), **args)
+    assert (a.status, a.kinds, a.energy) == (b.status, b.kinds, b.energy)
+    assert a.max_constraint.safety == np.inf
+
+
+def test_neighbours_not_iterable_is_a_type_error_naming_it():
+    prm = Params(R=0.1, D=1.0)
+    with pytest.raises(TypeError, match="^neighbours must be a sequence of Trajectory .*got int"):
+        plan(np.zeros(2), np.zeros(2), t0=0.0, centre=_moving_centre(), params=prm, neighbours=3)
+
+
+@pytest.mark.parametrize("p0", [np.zeros(0), np.zeros((2, 2)), 1.0])
+def test_state_shape_wording(p0):
+    prm = Params(R=0.1, D=1.0)
+    with pytest.raises(ValueError, match=r"^p0 must have shape \(d,\) with d >= 1, got shape"):
+        plan(p0, np.zeros(2), t0=0.0, centre=_moving_centre(), params=prm)
+
+
+def test_plain_numbers_in_messages():
+    prm = Params(R=0.1, D=1.0)
+    with pytest.raises(ValueError, match=r"^t0 must be a finite number, got nan$"):
+        plan(np.zeros(2), np.zeros(2), t0=np.float64("nan"), centre=_moving_centre(), params=prm)
+    with pytest.raises(ValueError, match=r"^horizon must be > 0, got -2\.0$"):
+        plan(np.zeros(2), np.zeros(2), t0=0.0, centre=_moving_centre(), params=prm,
+             horizon=np.float64(-2.0))
