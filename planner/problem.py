@@ -1,4 +1,4 @@
-"""The problem of one replan: :class:`Problem`.
+"""The problem of one replan: :class:`~planner.problem.Problem`.
 
 The validated data of one call of :func:`planner.plan` -- the state at ``t0``, the horizon,
 the predicted centre and neighbours as polynomial pieces stacked on one time grid
