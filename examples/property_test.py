@@ -19,14 +19,13 @@ from hypothesis import given, settings
 from planner import Params, plan
 from verification import strategies as vs
 from verification.planning import case_centre
-from verification.profiles import PROFILES
 
 SAMPLES = 400
 SAFETY_ATOL = 1e-6
 
 
 #: One boid's planning problems: a neighbour sent across the boid's path, or the task alone.
-CASES = vs.planning_cases(PROFILES["ci"], kinds=("safety", "task"))
+CASES = vs.planning_cases(kinds=("safety", "task"))
 
 
 def hard_feasible_plans_keep_their_distance(case) -> None:

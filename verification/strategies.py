@@ -262,8 +262,7 @@ def _ring_members(draw, count: int, lo: float, hi: float):
 
 
 @st.composite
-def switch_scenes(draw, profile: Profile, kinds=("symmetric", "half-symmetric",
-                                                  "single")) -> SwitchScene:
+def switch_scenes(draw, kinds=("symmetric", "half-symmetric", "single")) -> SwitchScene:
     """A k-NN switch of boid 0 placed at ``t = 0``, built exactly.
 
     Boid 0 sits at ``c0``. The leaving boids O and the entering boids P are all at the same
@@ -276,9 +275,8 @@ def switch_scenes(draw, profile: Profile, kinds=("symmetric", "half-symmetric",
     beyond ``r + 1/2``. On the window ``[-SWITCH_WINDOW, SWITCH_WINDOW]`` nothing else
     changes order. Everything is at least ``2R`` apart at ``t = 0``.
 
-    profile : Profile
-        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
-        sizes drawn here do not depend on it.
+    Parameters
+    ----------
     kinds : sequence of {"symmetric", "half-symmetric", "single"}
         The constructions to draw from.
 
@@ -292,7 +290,7 @@ def switch_scenes(draw, profile: Profile, kinds=("symmetric", "half-symmetric",
     >>> from verification import strategies as vs
     >>> from verification.profiles import PROFILES
     >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
-    ... @given(vs.switch_scenes(PROFILES["ci"], kinds=("single",)))
+    ... @given(vs.switch_scenes(kinds=("single",)))
     ... def check(scene):
     ...     assert scene.t_switch == 0.0 and len(scene.leaving) == len(scene.entering) == 1
     ...
@@ -382,7 +380,7 @@ def random_motion_scenes(draw, profile: Profile) -> SwitchScene:
 
 
 @st.composite
-def boundary_scenes(draw, profile: Profile, kinds=("chord", "generic")) -> SwitchScene:
+def boundary_scenes(draw, kinds=("chord", "generic")) -> SwitchScene:
     """Boid 0 riding its task boundary (``|p - c| = D``, ``v = c'``) into a k-NN switch at 0.
 
     One neighbour leaves and one enters at ``t = 0`` at the same distance ``r`` (a tie);
@@ -396,9 +394,8 @@ def boundary_scenes(draw, profile: Profile, kinds=("chord", "generic")) -> Switc
     not symmetric. ``generic``: the entering boid is the leaving one turned a quarter turn,
     stable offsets at random.
 
-    profile : Profile
-        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
-        sizes drawn here do not depend on it.
+    Parameters
+    ----------
     kinds : sequence of {"chord", "generic"}
         The constructions to draw from.
 
@@ -413,7 +410,7 @@ def boundary_scenes(draw, profile: Profile, kinds=("chord", "generic")) -> Switc
     >>> from verification import strategies as vs
     >>> from verification.profiles import PROFILES
     >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
-    ... @given(vs.boundary_scenes(PROFILES["ci"]))
+    ... @given(vs.boundary_scenes())
     ... def check(scene):
     ...     boid, others = scene.motions[0], scene.motions[1:scene.k + 1]
     ...     c = np.mean([m.position(-0.01) for m in others], axis=0)
@@ -463,7 +460,7 @@ def boundary_scenes(draw, profile: Profile, kinds=("chord", "generic")) -> Switc
 
 
 @st.composite
-def coast_scenes(draw, profile: Profile, kinds=("free", "matched")) -> CoastScene:
+def coast_scenes(draw, kinds=("free", "matched")) -> CoastScene:
     """Lemma 3's hypotheses: boid coasting inside its circle, faster than its centre at 0.
 
     k neighbours each change velocity with constant control over ``[0, T_j]``
@@ -472,9 +469,8 @@ def coast_scenes(draw, profile: Profile, kinds=("free", "matched")) -> CoastScen
     ``c'(0) + delta`` with ``delta . c'(0) >= 0``, ``delta != 0``, hence ``|v| > |c'(0)|``;
     it starts at ``c(0) + s0`` with ``D = |s0| + margin``.
 
-    profile : Profile
-        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
-        sizes drawn here do not depend on it.
+    Parameters
+    ----------
     kinds : sequence of {"free", "matched"}
         The constructions to draw from.
 
@@ -488,7 +484,7 @@ def coast_scenes(draw, profile: Profile, kinds=("free", "matched")) -> CoastScen
     >>> from verification import strategies as vs
     >>> from verification.profiles import PROFILES
     >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
-    ... @given(vs.coast_scenes(PROFILES["ci"]))
+    ... @given(vs.coast_scenes())
     ... def check(scene):
     ...     c = np.mean([n.position(0.0) for n in scene.neighbours], axis=0)
     ...     cdot = np.mean([n.velocity(0.0) for n in scene.neighbours], axis=0)
@@ -656,7 +652,7 @@ def consensus_flocks(draw, profile: Profile) -> ConsensusFlock:
 
 
 @st.composite
-def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
+def planning_cases(draw, kinds=("task", "safety", "limits")):
     """One boid's planning problem with every constraint satisfied at ``t0 = 0``.
 
     The boid and its k neighbours start on a jittered lattice (at least ``2R`` apart); the
@@ -667,9 +663,8 @@ def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
     the speed limit above the initial speed; ``entry``: the boid moves outward fast enough
     to cross its circle within the horizon if it coasted. Everything else is drawn freely.
 
-    profile : Profile
-        Accepted so that every strategy of a claim is called as ``strategy(profile)``; the
-        sizes drawn here do not depend on it.
+    Parameters
+    ----------
     kinds : sequence of {"task", "safety", "limits", "entry"}
         The constructions to draw from.
 
@@ -686,7 +681,7 @@ def planning_cases(draw, profile: Profile, kinds=("task", "safety", "limits")):
     >>> from planner import STATUSES, Params, plan
     >>> from verification.planning import case_centre
     >>> @settings(max_examples=5, derandomize=True, database=None, deadline=None)
-    ... @given(vs.planning_cases(PROFILES["ci"], kinds=("task",)))
+    ... @given(vs.planning_cases(kinds=("task",)))
     ... def check(case):
     ...     result = plan(case.p0, case.v0, t0=case.t0, centre=case_centre(case),
     ...                   params=Params(**case.params), neighbours=case.others)

@@ -241,7 +241,7 @@ class FlockConfig:
                 if np.any(speed > self.v_max * (1 + 1e-12)):
                     i = int(np.argmax(speed))
                     raise ValueError(f"initial velocities must satisfy |v_i| <= v_max = "
-                                     f"{self.v_max!r}, got |v_{i}| = {speed[i]!r}")
+                                     f"{self.v_max!r}, got |v_{i}| = {float(speed[i])!r}")
             distinct_points("initial positions", p, atol=COINCIDENT_ATOL * (1.0 + self.R))
             p.flags.writeable = False
             v.flags.writeable = False

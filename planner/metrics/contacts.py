@@ -51,7 +51,7 @@ def _motions(motions: Sequence[pc.Pieces]) -> list[pc.Pieces]:
             raise ValueError(f"motions[{i}] must have breaks (M+1,) and coeffs (M, m+1, d), "
                              f"got shapes {b.shape} and {c.shape}")
         if np.any(np.diff(b) <= 0.0):
-            raise ValueError(f"motions[{i}] breaks must be strictly increasing, got {b!r}")
+            raise ValueError(f"motions[{i}] breaks must be strictly increasing, got {b.tolist()!r}")
         if dim is None:
             dim = c.shape[2]
         elif c.shape[2] != dim:

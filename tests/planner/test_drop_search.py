@@ -19,7 +19,6 @@ from planner.tolerances import SAFETY_ATOL, TASK_ATOL
 from planner.touchset import Point
 from primitives import Cubic, PolynomialArc, Trajectory, mean_trajectory
 from verification import continuous, oracle
-from verification.profiles import PROFILES
 from verification.strategies import planning_cases
 
 
@@ -136,7 +135,7 @@ def test_local_search_is_a_switch_of_the_controller_and_the_config():
 
 
 @settings(deadline=None, max_examples=8)
-@given(planning_cases(PROFILES["ci"], kinds=("safety", "limits")), st.booleans())
+@given(planning_cases(kinds=("safety", "limits")), st.booleans())
 def test_local_search_keeps_the_limits_and_a_terminal_velocity(case, matched):
     """Cases of verification.strategies (a neighbour sent across the boid's path; speed and
     control limits), free or with the centre's terminal velocity fixed (the flock's

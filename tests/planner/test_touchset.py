@@ -15,7 +15,6 @@ from primitives import mean_trajectory
 from primitives import pieces as pc
 from primitives.arcs import PolynomialArc
 from primitives.trajectory import Trajectory
-from verification.profiles import PROFILES
 from verification.strategies import planning_cases
 
 PARAMS = Params(R=0.25, D=1.5, k=4, alpha=10.0, horizon=2.0)
@@ -54,7 +53,7 @@ def test_the_exchange_points_give_the_exchange_plan_in_one_solve():
 
 
 @settings(deadline=None, max_examples=20)
-@given(planning_cases(PROFILES["ci"], kinds=("entry",)), st.floats(0.3, 1.0))
+@given(planning_cases(kinds=("entry",)), st.floats(0.3, 1.0))
 def test_one_task_point_is_the_closed_form_touch(case, frac):
     """A single task point at time t is the paper's terminal touch of the horizon cut at t
     (:func:`primitives.symbolic.terminal_touch`, through ``planner.candidates``): the same

@@ -42,21 +42,21 @@ def test_pinned_examples_keep_their_outcome(claim):
 
 
 @settings(max_examples=10)
-@given(switch_scenes(CI))
+@given(switch_scenes())
 @example(lemma2.half_symmetric_example())
 def test_lemma2_corrected_step_on_pins(scene):
     assert lemma2.check_corrected(scene).status == PASS
 
 
 @settings(max_examples=10)
-@given(boundary_scenes(CI))
+@given(boundary_scenes())
 @example(property1.chord_example())
 def test_property1_corrected_on_pins(scene):
     assert property1.check_corrected(scene).status == PASS
 
 
 @settings(max_examples=10)
-@given(coast_scenes(CI))
+@given(coast_scenes())
 @example(lemma3.matched_example())
 def test_lemma3_corrected_on_pins(scene):
     assert lemma3.check_corrected(scene).status == PASS

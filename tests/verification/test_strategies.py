@@ -31,7 +31,7 @@ def test_flocks_never_overlap(fl):
 
 
 @settings(max_examples=25)
-@given(switch_scenes(CI))
+@given(switch_scenes())
 def test_switch_scenes_switch_where_built(scene):
     pts = np.stack([m.position(0.0) for m in scene.motions])
     assert np.all(_pairwise(pts) >= 2 * scene.R)
@@ -46,7 +46,7 @@ def test_switch_scenes_switch_where_built(scene):
 
 
 @settings(max_examples=25)
-@given(boundary_scenes(CI))
+@given(boundary_scenes())
 def test_boundary_scenes_ride_the_circle(scene):
     p = scene.motions[0]
     nb = [scene.motions[j] for j in range(1, scene.k)] + [scene.motions[scene.k]]
@@ -56,7 +56,7 @@ def test_boundary_scenes_ride_the_circle(scene):
 
 
 @settings(max_examples=25)
-@given(coast_scenes(CI))
+@given(coast_scenes())
 def test_coast_scenes_meet_lemma3_hypotheses(scene):
     c0 = np.mean([n.position(0.0) for n in scene.neighbours], axis=0)
     cv = np.mean([n.velocity(0.0) for n in scene.neighbours], axis=0)
@@ -86,7 +86,7 @@ def test_consensus_flocks_meet_every_constraint(fl):
 
 
 @settings(max_examples=25)
-@given(planning_cases(CI))
+@given(planning_cases())
 def test_planning_cases_start_feasible(case):
     c0 = np.mean([n.position(0.0) for n in case.neighbours], axis=0)
     assert np.linalg.norm(case.p0 - c0) < case.params["D"]

@@ -37,5 +37,5 @@ def check(case: PlanningCase) -> Outcome:
 
 
 CLAIM = Claim(name="Corollary 1", paper=PAPER, statement=STATEMENT, check=check,
-              strategy=lambda prof: planning_cases(prof, kinds=("task", "entry", "safety")),
+              strategy=lambda prof: planning_cases(kinds=("task", "entry", "safety")),
               verdict=HOLDS, budget={"ci": 6, "thorough": 40})

@@ -55,7 +55,7 @@ def check(scene: SwitchScene) -> Outcome:
 
 
 def _strategy(profile):
-    return st.one_of(switch_scenes(profile), random_motion_scenes(profile))
+    return st.one_of(switch_scenes(), random_motion_scenes(profile))
 
 
 CLAIM = Claim(name="Definition 2", paper=PAPER, statement=STATEMENT, check=check,

@@ -95,7 +95,7 @@ def check_corrected(scene: SwitchScene) -> Outcome:
 
 
 def _strategy(profile):
-    return st.one_of(switch_scenes(profile), random_motion_scenes(profile))
+    return st.one_of(switch_scenes(), random_motion_scenes(profile))
 
 
 def half_symmetric_example() -> SwitchScene:

@@ -111,7 +111,8 @@ def matched_example() -> CoastScene:
 
 
 CLAIM = Claim(
-    name="Lemma 3", paper=PAPER, statement=STATEMENT, check=check, strategy=coast_scenes,
+    name="Lemma 3", paper=PAPER, statement=STATEMENT, check=check,
+    strategy=lambda prof: coast_scenes(),
     verdict=COUNTEREXAMPLE,
     pinned=(Pinned("neighbour accelerates to the boid's velocity", matched_example),),
     note="The proof compares speeds at one instant; a centre that later reaches the boid's "
@@ -120,4 +121,4 @@ CLAIM = Claim(
          "activation by the exact first crossing over the horizon.")
 
 CORRECTED = Claim(name="Lemma 3 (corrected)", paper=PAPER, statement=CORRECTED_STATEMENT,
-                  check=check_corrected, strategy=coast_scenes, verdict=HOLDS)
+                  check=check_corrected, strategy=lambda prof: coast_scenes(), verdict=HOLDS)

@@ -184,7 +184,7 @@ def check_uncertified(case: PlanningCase) -> Outcome:
 FEASIBLE = Claim(name="Planner: plans are feasible", paper="Library guarantee "
                  "(planner.plans): every hard constraint holds along an 'optimal' plan; "
                  "safety and the limits along a 'slack' plan.", statement=FEASIBLE_STATEMENT,
-                 check=check_feasible, strategy=planning_cases, verdict=HOLDS,
+                 check=check_feasible, strategy=lambda prof: planning_cases(), verdict=HOLDS,
                  budget={"ci": 6, "thorough": 40})
 
 def summary_example() -> PlanningCase:
@@ -196,7 +196,7 @@ def summary_example() -> PlanningCase:
 SUMMARY = Claim(name="Planner: reported constraint summary", paper="planner.plans."
                 "ConstraintSummary: exact extreme constraint values along a plan, and when "
                 "they occur.", statement=SUMMARY_STATEMENT, check=check_summary,
-                strategy=planning_cases, verdict=HOLDS,
+                strategy=lambda prof: planning_cases(), verdict=HOLDS,
                 pinned=(Pinned("three coasting neighbours, limits (regression)", summary_example),),
                 budget={"ci": 6, "thorough": 40, "ci-shrink": 60},
                 note="Pinned: a case where an earlier planner reported a pruning bound "
@@ -204,13 +204,13 @@ SUMMARY = Claim(name="Planner: reported constraint summary", paper="planner.plan
 
 SAFE = Claim(name="Planner: safety along plans", paper="Library guarantee: safety is never "
              "relaxed.", statement=SAFE_STATEMENT, check=check_safe,
-             strategy=lambda prof: planning_cases(prof, kinds=("safety",)), verdict=HOLDS,
+             strategy=lambda prof: planning_cases(kinds=("safety",)), verdict=HOLDS,
              budget={"ci": 6, "thorough": 40})
 
 CERTIFIED = Claim(name="Planner: certified optimality", paper="Library guarantee: a "
                   "certified plan is the global optimum of Problem 1.",
                   statement=CERTIFIED_STATEMENT, check=check_certified,
-                  strategy=lambda prof: planning_cases(prof, kinds=("task", "entry")),
+                  strategy=lambda prof: planning_cases(kinds=("task", "entry")),
                   verdict=HOLDS, budget={"ci": 8, "thorough": 30, "ci-shrink": 4,
                                          "thorough-shrink": 8})
 
@@ -225,7 +225,7 @@ UNCERTIFIED = Claim(name="Planner: uncertified plans vs optimum", paper="docs/de
                     "four primitives hold s fixed, so they can be suboptimal where the "
                     "optimum slides along the circle; measure how much.",
                     statement=UNCERTIFIED_STATEMENT, check=check_uncertified,
-                    strategy=lambda prof: planning_cases(prof, kinds=("task", "safety")),
+                    strategy=lambda prof: planning_cases(kinds=("task", "safety")),
                     verdict=HOLDS,
                     pinned=(Pinned("packed boid from a flock run (default scenario, seed 19, "
                                    "t = 5.25 s)", packed_boid_example),

@@ -117,7 +117,7 @@ def chord_example() -> SwitchScene:
 
 
 def _strategy(profile):
-    return boundary_scenes(profile)
+    return boundary_scenes()
 
 
 CLAIM = Claim(
@@ -131,5 +131,5 @@ CLAIM = Claim(
 
 CORRECTED = Claim(name="Property 1 (corrected)", paper=PAPER, statement=CORRECTED_STATEMENT,
                   check=check_corrected,
-                  strategy=lambda prof: st.one_of(boundary_scenes(prof)),
+                  strategy=lambda prof: st.one_of(boundary_scenes()),
                   verdict=HOLDS)

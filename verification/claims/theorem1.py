@@ -74,5 +74,5 @@ SYMBOLIC = Claim(name="Theorem 1 (symbolic reduction)", paper=PAPER,
                  budget={"ci": 1, "thorough": 1})
 
 CLAIM = Claim(name="Theorem 1", paper=PAPER, statement=STATEMENT, check=check,
-              strategy=lambda prof: planning_cases(prof, kinds=("entry", "safety")),
+              strategy=lambda prof: planning_cases(kinds=("entry", "safety")),
               verdict=HOLDS, budget={"ci": 8, "thorough": 40})

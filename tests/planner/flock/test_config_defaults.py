@@ -5,6 +5,7 @@ import dataclasses
 import inspect
 
 import numpy as np
+import pytest
 
 from planner.flock.config import FlockConfig, initial_flock
 
@@ -41,3 +42,10 @@ def test_initial_flock_defaults_agree_with_the_config():
 class _Still:
     def control(self, positions, velocities, neighbours):
         return np.zeros_like(positions)
+
+
+def test_initial_speed_over_the_limit_is_named_with_a_plain_number():
+    p = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]])
+    v = np.array([[3.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"got \|v_0\| = 3\.0$"):
+        FlockConfig(n=3, k=2, v_max=1.0, initial=(p, v))
