@@ -51,7 +51,7 @@ class Candidate:
     relaxation : bool
         The candidate is the optimum of a relaxation of Problem 1 (so, if feasible, the
         global optimum).
-    points : tuple of planner.touchset.Point
+    points : tuple of planner.points.Point
         The active touch points of a touch-set candidate (empty for the others).
     """
 

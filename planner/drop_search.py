@@ -28,9 +28,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.points import SEED_KINDS, Point, TouchSet
 from planner.problem import Problem
 from planner.tolerances import DROP_PASSES, DROP_RTOL
-from planner.touchset import SEED_KINDS, Point, TouchSet, plan_touch_set
+from planner.touchset import plan_touch_set
 
 __all__ = ["drop_search", "seed_normals"]
 

@@ -40,6 +40,7 @@ from planner.drop_search import drop_search, seed_normals
 from planner.feasibility import check, summary_of
 from planner.params import Params
 from planner.plans import ConstraintSummary, Plan
+from planner.points import SEED_KINDS, Point
 from planner.problem import Problem
 from planner.tolerances import (
     COINCIDENT_ATOL,
@@ -50,7 +51,7 @@ from planner.tolerances import (
     TANGENT_RTOL,
     TASK_ATOL,
 )
-from planner.touchset import SEED_KINDS, Point, plan_touch_set, terminal_points
+from planner.touchset import plan_touch_set, terminal_points
 from primitives import pieces as pc
 from primitives.arcs import Coast, Cubic, PolynomialArc
 from primitives.trajectory import Trajectory
@@ -214,7 +215,7 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
     terminal : (p_f, v_f), optional
         Fixed terminal state at ``tf``; ``None`` is the paper's free terminal state;
         ``(None, v_f)`` fixes the terminal velocity alone (the terminal position free).
-    hint : sequence of planner.touchset.Point, optional
+    hint : sequence of planner.points.Point, optional
         Touch points to start the touch-set search from, typically the ``touch_points`` of
         the boid's previous plan with the safety points' neighbour indices mapped to this
         call's ``neighbours`` (a model-predictive warm start, see :func:`solve_problem`).
@@ -262,7 +263,7 @@ HINT_KINDS: tuple[str, ...] = SEED_KINDS
 def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
     """The points of ``hint`` that can start this problem's touch-set search.
 
-    Raises on what cannot be a hint (not a :class:`~planner.touchset.Point`, an unknown
+    Raises on what cannot be a hint (not a :class:`~planner.points.Point`, an unknown
     kind, a time that is not finite, a safety point naming no neighbour of the problem or
     with a normal that is not a finite non-zero vector); drops, silently, the points
     outside ``(t0 + MIN_TOUCH_DELAY, tf]`` (a previous plan's past). Safety normals are
@@ -276,7 +277,7 @@ def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
     d = problem.p0.shape[0]
     for k, p in enumerate(hint):
         if not isinstance(p, Point):
-            raise TypeError(f"hint[{k}] must be a planner.touchset.Point, got "
+            raise TypeError(f"hint[{k}] must be a planner.points.Point, got "
                             f"{type(p).__name__}")
         if p.kind not in HINT_KINDS:
             raise ValueError(f"hint[{k}].kind must be one of {', '.join(map(repr, HINT_KINDS))}"

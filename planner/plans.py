@@ -206,7 +206,7 @@ class Plan:
     safe_from : float or None
         Start of that stretch: ``t0``, except for a separating plan (the end of its push);
         ``None`` for an infeasible plan.
-    touch_points : tuple of planner.touchset.Point
+    touch_points : tuple of planner.points.Point
         The active touch points of a touch-set plan (times absolute, safety points naming
         the neighbour by its index in the call's ``neighbours``); empty for the other
         structures. Passed back as ``hint`` to the next plan of the same boid, they

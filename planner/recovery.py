@@ -45,6 +45,7 @@ import numpy as np
 from planner import candidates as cd
 from planner.feasibility import check, slack_integral
 from planner.plans import ConstraintSummary
+from planner.points import TERMINAL_KINDS
 from planner.problem import Problem
 from planner.tolerances import (
     MIN_TOUCH_DELAY,
@@ -52,7 +53,7 @@ from planner.tolerances import (
     SLACK_RELAX_STEPS,
     TASK_ATOL,
 )
-from planner.touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
+from planner.touchset import plan_touch_set, plan_with_sides, terminal_points
 
 __all__ = ["plan_slack", "integral", "recovery", "relaxed"]
 

@@ -15,8 +15,8 @@ from planner.drop_search import drop_search, seed_normals
 from planner.flock.controllers import HybridPlanner
 from planner.hybrid import plan, prepare
 from planner.params import Params
+from planner.points import Point
 from planner.tolerances import SAFETY_ATOL, TASK_ATOL
-from planner.touchset import Point
 from primitives import Cubic, PolynomialArc, Trajectory, mean_trajectory
 from verification import continuous, oracle
 from verification.strategies import planning_cases

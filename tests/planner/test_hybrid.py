@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from planner.hybrid import HINT_KINDS, hint_points, plan, prepare, solve_problem
 from planner.params import Params
+from planner.points import Point
 from planner.separation import push_direction
-from planner.touchset import Point
 from primitives import Coast, Cubic, Trajectory, exact, junctions
 from primitives.tolerances import FEASIBILITY_ATOL
 from verification import continuous as vexact

@@ -10,7 +10,8 @@ from planner import Params, touchset
 from planner import candidates as cd
 from planner.feasibility import check
 from planner.hybrid import prepare
-from planner.touchset import Point, solve_points
+from planner.points import Point
+from planner.touchset import solve_points
 from primitives import mean_trajectory
 from primitives import pieces as pc
 from primitives.arcs import PolynomialArc

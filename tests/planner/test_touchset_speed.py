@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner import Params, dual, touchset
+from planner import Params, dual, finite, touchset
 from planner.hybrid import prepare
 from primitives.arcs import PolynomialArc
 from primitives.trajectory import Trajectory
@@ -50,7 +50,7 @@ def test_the_memo_is_per_problem_and_bounded():
     ts = touchset.plan_touch_set(first)
     # an equal problem built anew is solved anew (the memo is by identity) to the same plan
     assert touchset.plan_touch_set(_problem()).energy == ts.energy
-    for k in range(touchset._SOLVED_PROBLEMS + 2):
+    for k in range(finite._SOLVED_PROBLEMS + 2):
         touchset.plan_touch_set(_problem(0.01 * (k + 1)))
-    assert len(touchset._SOLVED) <= touchset._SOLVED_PROBLEMS
-    assert all(entry[0] is not first for entry in touchset._SOLVED.values())
+    assert len(finite._SOLVED) <= finite._SOLVED_PROBLEMS
+    assert all(entry[0] is not first for entry in finite._SOLVED.values())

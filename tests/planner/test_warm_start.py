@@ -20,7 +20,7 @@ from planner.flock import loop as F
 from planner.flock.loop import simulate
 from planner.hybrid import HINT_KINDS, plan
 from planner.params import Params
-from planner.touchset import Point
+from planner.points import Point
 from primitives import Coast, Cubic, Trajectory
 from primitives.tolerances import FEASIBILITY_ATOL
 from tests.planner.test_hybrid import independent_check
@@ -139,7 +139,7 @@ def test_points_outside_the_horizon_are_dropped():
 
 
 @pytest.mark.parametrize(("hint", "exc", "pattern"), [
-    ((0.5,), TypeError, r"hint\[0\] must be a planner.touchset.Point, got float"),
+    ((0.5,), TypeError, r"hint\[0\] must be a planner.points.Point, got float"),
     ((Point("terminal", 0.5),), ValueError, r"hint\[0\].kind must be one of"),
     ((Point("task", float("nan")),), ValueError, r"hint\[0\].time must be a finite number"),
     ((Point("task", 0.5), Point("safety", 0.5, 3, np.array([1.0, 0.0]))), ValueError,
