@@ -6,6 +6,7 @@ import math
 import threading
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kernels
 from .validation import finite_view
@@ -16,7 +17,9 @@ __all__ = ["cubic_coefficients"]
 _CHUNK = 8192
 
 
-def cubic_coefficients(T, p0, v0, p1, v1, *, validate: bool = True):
+def cubic_coefficients(T: ArrayLike, p0: ArrayLike, v0: ArrayLike, p1: ArrayLike, v1: ArrayLike,
+                       *, validate: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Energy-optimal cubics from ``(p0, v0)`` to ``(p1, v1)`` in time ``T``, vectorised.
 
     Parameters

@@ -20,6 +20,7 @@ companion matrices, polished by Newton steps.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cache
 from math import comb
 
@@ -163,7 +164,8 @@ def min_over(f: np.ndarray, h: np.ndarray, *, ceiling: float = np.inf
 
 
 def grouped_max(f: np.ndarray, h: np.ndarray, bounds: np.ndarray, floors: np.ndarray,
-                decide: np.ndarray | None = None, strides=None
+                decide: np.ndarray | None = None,
+                strides: Sequence[int] | np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact largest value of each group of rows (one call for several constraints).
 

@@ -64,7 +64,8 @@ def _window(ta, tb, lo: float, hi: float) -> tuple[float, float]:
     return max(ta, lo), min(tb, hi)
 
 
-def pieces_on(x, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
+def pieces_on(x: Trajectory | Arc, ta: float | None = None, tb: float | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
     """Polynomial pieces of ``x`` cut to ``[ta, tb]``: ``breaks (M+1,)``, ``coeffs (M, m+1, d)``.
 
     Coefficients are ascending in the local time of each piece (time since its break).
@@ -75,7 +76,8 @@ def pieces_on(x, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
     return b, pc.on_grid(p, b)
 
 
-def merged_pieces(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def merged_pieces(x: Trajectory | Arc, y: Trajectory | Arc, ta: float | None = None,
+                  tb: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Both trajectories on the union of their breakpoints inside ``[ta, tb]``.
 
     Returns
@@ -97,14 +99,16 @@ def merged_pieces(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray, np.nd
     return pc.merged(pc.Pieces(bx, cx), pc.Pieces(by, cy), ta, tb)
 
 
-def distance_polynomials(x, y, ta=None, tb=None) -> tuple[np.ndarray, np.ndarray]:
+def distance_polynomials(x: Trajectory | Arc, y: Trajectory | Arc, ta: float | None = None,
+                         tb: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``|x - y|^2`` per merged piece: ``breaks (M+1,)`` and scalar coefficients ``(M, 2m+1)``."""
     b, cx, cy = merged_pieces(x, y, ta, tb)
     return b, pc.sqnorm(cx - cy)
 
 
-def first_distance_crossing(x, y, level, *, above: bool = False, ta=None, tb=None,
-                            atol: float = 0.0) -> float | None:
+def first_distance_crossing(x: Trajectory | Arc, y: Trajectory | Arc, level: float, *,
+                            above: bool = False, ta: float | None = None,
+                            tb: float | None = None, atol: float = 0.0) -> float | None:
     """Earliest time in ``[ta, tb]`` at which ``|x - y|^2`` goes past ``level``.
 
     ``above=False`` (default) is the safety question -- first time the squared distance drops
@@ -132,12 +136,14 @@ def _extrema_pieces(b: np.ndarray, f: np.ndarray) -> tuple[At, At]:
     return best_lo, best_hi
 
 
-def distance_squared_extrema(x, y, ta=None, tb=None) -> tuple[At, At]:
+def distance_squared_extrema(x: Trajectory | Arc, y: Trajectory | Arc, ta: float | None = None,
+                             tb: float | None = None) -> tuple[At, At]:
     """Smallest and largest ``|x - y|^2`` on ``[ta, tb]`` and when: ``(At(min), At(max))``."""
     return _extrema_pieces(*distance_polynomials(x, y, ta, tb))
 
 
-def largest_violation(x, centre, radius, ta=None, tb=None) -> At:
+def largest_violation(x: Trajectory | Arc, centre: Trajectory | Arc, radius: float,
+                      ta: float | None = None, tb: float | None = None) -> At:
     """Largest ``g(t) = |x(t) - c(t)|^2 - D^2`` on ``[ta, tb]`` and when (``> 0``: violated)."""
     radius = positive_scalar("radius", radius)
     _, hi = distance_squared_extrema(x, centre, ta, tb)
@@ -151,11 +157,13 @@ def _norm_extrema(x, order: int, ta, tb) -> tuple[At, At]:
             At(float(np.sqrt(max(hi.value, 0.0))), hi.time))
 
 
-def speed_extrema(x, ta=None, tb=None) -> tuple[At, At]:
+def speed_extrema(x: Trajectory | Arc, ta: float | None = None, tb: float | None = None
+                  ) -> tuple[At, At]:
     """Smallest and largest speed ``|v|`` on ``[ta, tb]`` and when."""
     return _norm_extrema(x, 1, ta, tb)
 
 
-def control_extrema(x, ta=None, tb=None) -> tuple[At, At]:
+def control_extrema(x: Trajectory | Arc, ta: float | None = None, tb: float | None = None
+                    ) -> tuple[At, At]:
     """Smallest and largest ``|u|`` on ``[ta, tb]`` and when (one-sided limits at breaks)."""
     return _norm_extrema(x, 2, ta, tb)

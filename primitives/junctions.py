@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kernels
 from . import pieces as pc
@@ -219,7 +220,8 @@ def _as_trajectory(name: str, ref) -> Trajectory:
     raise TypeError(f"{name} must be a Trajectory or an Arc, got {type(ref).__name__}")
 
 
-def tracking_entries(t0, p0, v0, reference, radius, t_max) -> tuple[TrackingEntry, ...]:
+def tracking_entries(t0: float, p0: ArrayLike, v0: ArrayLike, reference: Trajectory | Arc,
+                     radius: float, t_max: float) -> tuple[TrackingEntry, ...]:
     """Every cubic entry into a tracking arc of ``reference`` within ``(t0, t0 + t_max]``.
 
     Parameters
@@ -306,7 +308,8 @@ def tracking_entries(t0, p0, v0, reference, radius, t_max) -> tuple[TrackingEntr
     return tuple(entries)
 
 
-def terminal_touch(t0, p0, v0, tf, centre, radius) -> TerminalTouch:
+def terminal_touch(t0: float, p0: ArrayLike, v0: ArrayLike, tf: float,
+                   centre: ArrayLike | Trajectory | Arc, radius: float) -> TerminalTouch:
     """The cubic over ``[t0, tf]`` with ``u(tf) = 0`` that ends on ``|p(tf) - c_f| = radius``.
 
     Parameters
@@ -358,7 +361,7 @@ def terminal_touch(t0, p0, v0, tf, centre, radius) -> TerminalTouch:
     return TerminalTouch(cubic, readonly(s), float(nu))
 
 
-def cubic_to_position(t0, p0, v0, tf, p1) -> Cubic:
+def cubic_to_position(t0: float, p0: ArrayLike, v0: ArrayLike, tf: float, p1: ArrayLike) -> Cubic:
     """Minimum-energy cubic to the position ``p1`` at ``tf`` with a free velocity (``u(tf) = 0``).
 
     Parameters
@@ -383,7 +386,7 @@ def cubic_to_position(t0, p0, v0, tf, p1) -> Cubic:
     return Cubic._make(t0, tf, _cubic_coeffs(p0, v0, np.asarray(b, float), np.asarray(a, float)))
 
 
-def cubic_to_velocity(t0, p0, v0, tf, v1) -> Cubic:
+def cubic_to_velocity(t0: float, p0: ArrayLike, v0: ArrayLike, tf: float, v1: ArrayLike) -> Cubic:
     """Minimum-energy arc to the velocity ``v1`` at ``tf`` with a free position (constant ``u``).
 
     Parameters

@@ -10,7 +10,9 @@ as weight arrays with :func:`primitives.symbolic.polynomial_weights`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +39,7 @@ __all__ = [
 
 
 @cache
-def cubic_bvp():
+def cubic_bvp() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b)`` per axis, NumPy back end (broadcasts).
 
     Examples
@@ -51,7 +53,7 @@ def cubic_bvp():
 
 
 @cache
-def cubic_bvp_scalar():
+def cubic_bvp_scalar() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b)`` per axis on Python floats (``math`` back end).
 
     Examples
@@ -65,7 +67,7 @@ def cubic_bvp_scalar():
 
 
 @cache
-def cubic_bvp_with_energy():
+def cubic_bvp_with_energy() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b, energy)`` per axis, NumPy back end (one pass, shared terms).
 
     The batch path uses :func:`cubic_bvp_weights` instead; this per-axis form is its check.
@@ -81,7 +83,7 @@ def cubic_bvp_with_energy():
 
 
 @cache
-def cubic_bvp_weights():
+def cubic_bvp_weights() -> Callable[..., Any]:
     """``T -> (a_dp, a_dv, b_dp, b_dv, energy_dp_dp, energy_dp_dv, energy_dv_dv)``, NumPy.
 
     The per-boid weights of :func:`primitives.symbolic.cubic_bvp_weights`: ``a`` and ``b`` are
@@ -104,7 +106,7 @@ def cubic_bvp_weights():
 
 
 @cache
-def cubic_energy():
+def cubic_energy() -> Callable[..., Any]:
     """``(T, a, b) -> 1/2 integral u**2`` per axis for ``u = b + a tau``, NumPy back end.
 
     Examples
@@ -117,7 +119,7 @@ def cubic_energy():
 
 
 @cache
-def cubic_energy_scalar():
+def cubic_energy_scalar() -> Callable[..., Any]:
     """:func:`cubic_energy` on Python floats, one axis per call (``math`` back end).
 
     Examples
@@ -131,7 +133,7 @@ def cubic_energy_scalar():
 
 
 @cache
-def fixed_position_free_velocity():
+def fixed_position_free_velocity() -> Callable[..., Any]:
     """``(T, dp) -> (a, b)`` per axis: fixed end position, free end velocity (``u(tf) = 0``).
 
     Examples
@@ -145,7 +147,7 @@ def fixed_position_free_velocity():
 
 
 @cache
-def free_position_fixed_velocity():
+def free_position_fixed_velocity() -> Callable[..., Any]:
     """``(T, dv) -> (a, b)`` per axis: free end position, fixed end velocity (``a = 0``).
 
     Examples
@@ -159,7 +161,7 @@ def free_position_fixed_velocity():
 
 
 @cache
-def tracking_entry():
+def tracking_entry() -> Callable[..., Any]:
     """``(T, p0, v0, r, rdot, rddot) -> (a, b, offset)`` per axis for a tracking-arc entry.
 
     Examples
@@ -198,7 +200,7 @@ def tracking_entry_weights() -> tuple[np.ndarray, ...]:
 
 
 @cache
-def terminal_touch():
+def terminal_touch() -> Callable[..., Any]:
     """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``.
 
     Examples
@@ -213,7 +215,7 @@ def terminal_touch():
 
 
 @cache
-def terminal_touch_scalar():
+def terminal_touch_scalar() -> Callable[..., Any]:
     """:func:`terminal_touch` on Python floats, one axis per call (``math`` back end).
 
     Examples
@@ -228,7 +230,7 @@ def terminal_touch_scalar():
 
 
 @cache
-def quintic_hermite():
+def quintic_hermite() -> Callable[..., Any]:
     """``(h, p0, v0, u0, p1, v1, u1) -> (c3, c4, c5)`` per axis, NumPy back end (broadcasts).
 
     Examples
@@ -252,7 +254,7 @@ def _matrix_kernel(derivation, args, name):
 
 
 @cache
-def slack_basis():
+def slack_basis() -> Callable[..., Any]:
     """``(beta, h, sigma) -> (4, 4[, n])``: derivative ``n`` (row) of basis function ``j``.
 
     Examples
@@ -274,7 +276,7 @@ def slack_basis():
 
 
 @cache
-def slack_boundary():
+def slack_boundary() -> Callable[..., Any]:
     """``(beta, h) -> (M0, Mh, G, G2)``: basis derivatives 0..3 at both ends and Gram matrices.
 
     Examples
@@ -296,7 +298,7 @@ def slack_boundary():
 
 
 @cache
-def saturated_integrals():
+def saturated_integrals() -> Callable[..., Any]:
     """``(x, h) -> (V_along, V_across, P_along, P_across)`` for ``h > 0`` (NumPy).
 
     Examples

@@ -40,12 +40,17 @@ from bisect import bisect_right
 from collections.abc import Sequence
 from functools import cache
 from math import comb
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .tolerances import break_tol
 from .validation import finite_array
+
+if TYPE_CHECKING:  # the arcs and trajectories import this module
+    from .arcs import Arc
+    from .trajectory import Trajectory
 
 __all__ = [
     "Pieces",
@@ -120,7 +125,7 @@ class Pieces(NamedTuple):
         return int(self.coeffs.shape[1]) - 1
 
 
-def checked(breaks, coeffs, *, name: str = "pieces") -> Pieces:
+def checked(breaks: ArrayLike, coeffs: ArrayLike, *, name: str = "pieces") -> Pieces:
     """Validated, read-only :class:`Pieces` from user input.
 
     Parameters
@@ -160,7 +165,7 @@ def checked(breaks, coeffs, *, name: str = "pieces") -> Pieces:
 
 
 # -- evaluation and derivatives ------------------------------------------------------------
-def horner(c: np.ndarray, tau) -> np.ndarray:
+def horner(c: np.ndarray, tau: ArrayLike) -> np.ndarray:
     """Row-wise Horner evaluation: row ``r`` of ``c`` at the local time(s) ``tau[r]``.
 
     Parameters
@@ -236,7 +241,7 @@ def _shift_tables(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return binom, np.clip(k - j, 0, None), (k >= j)
 
 
-def shift(coeffs: np.ndarray, h) -> np.ndarray:
+def shift(coeffs: np.ndarray, h: ArrayLike) -> np.ndarray:
     """Batched Taylor shift: ``sigma -> x_r(sigma + h_r)`` for every row ``r``.
 
     ``x(sigma + h) = sum_k c_k sum_j C(k, j) h^(k-j) sigma^j``, one matrix product per row.
@@ -340,7 +345,7 @@ def sqnorm(c: np.ndarray) -> np.ndarray:
     return outer.reshape(c.shape[:-2] + (n * n,)) @ _sqnorm_index(n)
 
 
-def locate(breaks: np.ndarray, t) -> np.ndarray:
+def locate(breaks: np.ndarray, t: ArrayLike) -> np.ndarray:
     """Index of the piece holding each time in ``t`` (right-continuous at breaks; times
     before the start or past the end map to the first or last piece)."""
     return np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, breaks.shape[0] - 2)
@@ -501,7 +506,7 @@ def from_polynomials(breaks: np.ndarray, coeffs: np.ndarray, t0: float, tf: floa
     return Pieces(new_breaks, shift(coeffs[idx], new_breaks[:-1] - breaks[idx]))
 
 
-def from_trajectory(traj, t0: float, tf: float) -> Pieces:
+def from_trajectory(traj: Trajectory | Arc, t0: float, tf: float) -> Pieces:
     """The polynomial pieces of a trajectory on ``[t0, tf]``, coasting past its end.
 
     Parameters
@@ -523,7 +528,8 @@ def from_trajectory(traj, t0: float, tf: float) -> Pieces:
                             t0, tf)
 
 
-def stack_on_grid(parts, t0: float, tf: float, names=None
+def stack_on_grid(parts: Sequence[tuple[ArrayLike, ArrayLike]], t0: float, tf: float,
+                  names: Sequence[str] | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Several motions cut to ``[t0, tf]`` (coasting past their ends) on one common grid.
 

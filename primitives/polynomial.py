@@ -15,6 +15,7 @@ from functools import cache
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import pieces as _pc
 from .tolerances import (
@@ -47,7 +48,7 @@ __all__ = [
 ]
 
 
-def polyval(c: np.ndarray, tau) -> np.ndarray:
+def polyval(c: ArrayLike, tau: ArrayLike) -> np.ndarray:
     """Evaluate a (vector) polynomial with ascending coefficients ``c`` at ``tau``.
 
     Parameters
@@ -69,7 +70,7 @@ def polyval(c: np.ndarray, tau) -> np.ndarray:
     return _pc.horner(c[None], tau.reshape(1, -1))[0].reshape(tau.shape + c.shape[1:])
 
 
-def rowval(f: np.ndarray, tau) -> np.ndarray:
+def rowval(f: np.ndarray, tau: ArrayLike) -> np.ndarray:
     """Row-wise evaluation of scalar polynomials: ``f (n, q)`` at ``tau (n,)`` or ``(n, r)``
     (Horner's rule, :func:`primitives.pieces.horner`).
 
@@ -213,7 +214,7 @@ def real_roots(c: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return r[~np.isnan(r)]
 
 
-def real_roots_batch(f: np.ndarray, lo=0.0, hi=1.0) -> np.ndarray:
+def real_roots_batch(f: np.ndarray, lo: ArrayLike = 0.0, hi: ArrayLike = 1.0) -> np.ndarray:
     """Real roots of every row of ``f (n, q)`` in ``[lo_r, hi_r]``, sorted, ``NaN``-padded.
 
     The one root finder of the library. Leading coefficients below ``TRIM_RTOL`` times a

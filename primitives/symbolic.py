@@ -14,9 +14,11 @@ use scalar symbols and hold for any spatial dimension.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cache
 from types import MappingProxyType
+from typing import Any
 
 import sympy as sp
 
@@ -898,7 +900,8 @@ def _multiply_out_powers(printer_cls):
     return Printer
 
 
-def generate(derivation: Derivation, args: tuple[str, ...], outputs, *, backend: str = "numpy"):
+def generate(derivation: Derivation, args: tuple[str, ...], outputs: str | tuple[str, ...], *,
+             backend: str = "numpy") -> Callable[..., Any]:
     """Compile results of ``derivation`` into a numeric function with ``lambdify(cse=True)``.
 
     Parameters

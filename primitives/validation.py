@@ -36,6 +36,7 @@ import math
 import numbers
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Arrays up to this many elements are checked for finiteness on Python floats (cheaper
 #: than two NumPy calls on a tiny array); larger ones with NumPy.
@@ -70,7 +71,7 @@ def _plain(value):
     return value
 
 
-def describe(value) -> str:
+def describe(value: object) -> str:
     """Short ``repr`` of ``value`` for an error message (NumPy scalars as Python numbers).
 
     Examples
@@ -83,7 +84,7 @@ def describe(value) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
-def finite_scalar(name: str, value) -> float:
+def finite_scalar(name: str, value: object) -> float:
     """Return ``value`` as a finite Python float or raise naming ``name``.
 
     Accepts Python and NumPy reals and 0-d real arrays; ``bool``, complex, strings and
@@ -112,7 +113,7 @@ def finite_scalar(name: str, value) -> float:
     return out
 
 
-def positive_scalar(name: str, value) -> float:
+def positive_scalar(name: str, value: object) -> float:
     """Finite float ``> 0``.
 
     Examples
@@ -129,7 +130,7 @@ def positive_scalar(name: str, value) -> float:
     return out
 
 
-def nonnegative_scalar(name: str, value) -> float:
+def nonnegative_scalar(name: str, value: object) -> float:
     """Finite float ``>= 0``."""
     out = finite_scalar(name, value)
     if out < 0.0:
@@ -137,12 +138,12 @@ def nonnegative_scalar(name: str, value) -> float:
     return out
 
 
-def optional_positive(name: str, value) -> float | None:
+def optional_positive(name: str, value: object) -> float | None:
     """``None`` (no limit) or a finite float ``> 0``."""
     return None if value is None else positive_scalar(name, value)
 
 
-def integer_at_least(name: str, value, low: int, high: int | None = None) -> int:
+def integer_at_least(name: str, value: object, low: int, high: int | None = None) -> int:
     """Python int ``>= low`` (and ``<= high`` when given; ``bool`` is not an integer here).
 
     Examples
@@ -161,7 +162,8 @@ def integer_at_least(name: str, value, low: int, high: int | None = None) -> int
     return out
 
 
-def interval(t0, t1, *, names: tuple[str, str] = ("t0", "t1")) -> tuple[float, float]:
+def interval(t0: object, t1: object, *, names: tuple[str, str] = ("t0", "t1")
+             ) -> tuple[float, float]:
     """Validate a time interval with ``t1 > t0``."""
     a = finite_scalar(names[0], t0)
     b = finite_scalar(names[1], t1)
@@ -204,7 +206,7 @@ def _real_array(name: str, value, copy: bool) -> np.ndarray:
         raise TypeError(f"{name} must be a real array, got {describe(value)}") from exc
 
 
-def finite_array(name: str, value, *, ndim: int | None = None, last: int | None = None,
+def finite_array(name: str, value: ArrayLike, *, ndim: int | None = None, last: int | None = None,
                  shape: tuple[int, ...] | None = None, wanted: str | None = None
                  ) -> np.ndarray:
     """Return a float64 copy of ``value``, checked for finiteness and shape.
@@ -243,7 +245,7 @@ def finite_array(name: str, value, *, ndim: int | None = None, last: int | None 
     return arr
 
 
-def finite_view(name: str, value) -> np.ndarray:
+def finite_view(name: str, value: ArrayLike) -> np.ndarray:
     """Like :func:`finite_array` without shape checks, but no copy when ``value`` already is
     a float64 array (the batch paths, where a copy per call would cost more than the work)."""
     arr = _real_array(name, value, copy=False)
@@ -252,7 +254,7 @@ def finite_view(name: str, value) -> np.ndarray:
     return arr
 
 
-def points(name: str, value, *, min_points: int = 1, series: bool = False,
+def points(name: str, value: ArrayLike, *, min_points: int = 1, series: bool = False,
            copy: bool = True) -> np.ndarray:
     """A finite float array of points, shape ``(N, d)`` (or ``(T, N, d)`` with ``series``),
     ``N >= min_points`` and ``d >= 1``.
@@ -279,7 +281,8 @@ def points(name: str, value, *, min_points: int = 1, series: bool = False,
     return arr
 
 
-def flock_state(positions, velocities, *, min_boids: int = 2) -> tuple[np.ndarray, np.ndarray]:
+def flock_state(positions: ArrayLike, velocities: ArrayLike, *, min_boids: int = 2
+                ) -> tuple[np.ndarray, np.ndarray]:
     """A flock state: two finite float arrays of one shape ``(N, d)``, ``N >= min_boids``.
 
     Returns float64 arrays (views when the input already is float64; never modified here).
@@ -304,7 +307,7 @@ def flock_state(positions, velocities, *, min_boids: int = 2) -> tuple[np.ndarra
     return p, v
 
 
-def neighbour_indices(name: str, value, n: int | None = None, *, k_min: int = 0,
+def neighbour_indices(name: str, value: ArrayLike, n: int | None = None, *, k_min: int = 0,
                       distinct: bool = False, leading: tuple[int, ...] | None = None
                       ) -> np.ndarray:
     """Neighbour lists: an integer array ``(N, k)`` of indices in ``[0, n)``.
