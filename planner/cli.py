@@ -26,6 +26,7 @@ import functools
 import inspect
 import json
 import logging
+import os
 import pathlib
 import re
 import sys
@@ -33,8 +34,13 @@ import time
 import typing
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, entry_points, version
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # imported on use: the command line starts without the planner
+    from planner.baselines import CBFQP, OlfatiSaber, Reynolds
+    from planner.flock.config import FlockConfig
 
 __all__ = [
     "BOOLEAN_WORDS",
@@ -212,7 +218,7 @@ def build_simulate_parser(prog: str = "cdflock simulate") -> argparse.ArgumentPa
     return parser
 
 
-def read_initial(path) -> tuple[np.ndarray, np.ndarray]:
+def read_initial(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
     """The initial state stored in ``path`` (an ``.npz`` or a ``.csv`` file).
 
     Parameters
@@ -285,7 +291,7 @@ def _read_csv(path: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
     return arr[:, :d], arr[:, d:]
 
 
-def config_from_args(args: argparse.Namespace):
+def config_from_args(args: argparse.Namespace) -> FlockConfig:
     """The default scenario with every option the user gave replacing its field.
 
     ``--initial FILE`` sets ``initial`` and, unless ``--n`` is given, ``n`` to the file's
@@ -307,7 +313,8 @@ def config_from_args(args: argparse.Namespace):
     return FlockConfig(**changes)
 
 
-def make_controller(name: str, config):
+def make_controller(name: str, config: FlockConfig
+                    ) -> Reynolds | OlfatiSaber | CBFQP | None:
     """The controller ``--controller name`` runs (``None`` for the planner, the default).
 
     ``"reynolds"``, ``"olfati-saber"`` and ``"cbf-qp"`` are the baselines of

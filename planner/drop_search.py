@@ -26,6 +26,8 @@ feasibility.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from planner.problem import Problem
@@ -35,7 +37,7 @@ from planner.touchset import SEED_KINDS, Point, TouchSet, plan_touch_set
 __all__ = ["drop_search", "seed_normals"]
 
 
-def seed_normals(points) -> dict[int, np.ndarray] | None:
+def seed_normals(points: Iterable[Point]) -> dict[int, np.ndarray] | None:
     """The pass side of every neighbour with a safety point among ``points``: the normal of
     its first point (``None`` when there is none)."""
     normals: dict[int, np.ndarray] = {}

@@ -12,7 +12,7 @@ bounds settle most pieces without any root.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -300,7 +300,8 @@ def check(problem: Problem, plan: pc.Pieces, *, exact: bool = True,
     return _evaluate([_rows(problem, plan, exact, neighbours, task_from)])[0]
 
 
-def check_many(items, *, exact: bool = True) -> list[ConstraintSummary]:
+def check_many(items: Iterable[tuple[Problem, pc.Pieces]], *, exact: bool = True
+               ) -> list[ConstraintSummary]:
     """:func:`check` for many ``(problem, plan)`` pairs with one batched extrema call."""
     items = list(items)
     if not items:

@@ -29,10 +29,11 @@ it), and the status is ``"infeasible"`` only when even the shortest stretch fail
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner import candidates as cd
 from planner import recovery, separation
@@ -131,8 +132,9 @@ def _start_rate(problem: Problem, j: int) -> tuple[float, float]:
     return 2.0 * r, math.sqrt(u)
 
 
-def prepare(p0, v0, *, t0, centre, params, neighbours=(), horizon=None,
-            terminal=None) -> Problem:
+def prepare(p0: ArrayLike, v0: ArrayLike, *, t0: float, centre: Trajectory, params: Params,
+            neighbours: Sequence[Trajectory] | None = (), horizon: float | None = None,
+            terminal: tuple[ArrayLike | None, ArrayLike] | None = None) -> Problem:
     """Validate the arguments of :func:`plan` and build the :class:`Problem`.
 
     Raises
@@ -192,8 +194,10 @@ def _problem(p0: np.ndarray, v0: np.ndarray, t0: float, tf: float, centre, neigh
     return problem
 
 
-def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=None,
-         hint=None, local_search: bool = True) -> Plan:
+def plan(p0: ArrayLike, v0: ArrayLike, *, t0: float, centre: Trajectory, params: Params,
+         neighbours: Sequence[Trajectory] | None = (), horizon: float | None = None,
+         terminal: tuple[ArrayLike | None, ArrayLike] | None = None,
+         hint: Iterable[Point] | None = None, local_search: bool = True) -> Plan:
     """Plan one boid over ``[t0, t0 + horizon]`` (Problem 1).
 
     Parameters
@@ -259,7 +263,7 @@ def plan(p0, v0, *, t0, centre, params, neighbours=(), horizon=None, terminal=No
 HINT_KINDS: tuple[str, ...] = SEED_KINDS
 
 
-def hint_points(problem: Problem, hint) -> tuple[Point, ...]:
+def hint_points(problem: Problem, hint: Iterable[Point] | None) -> tuple[Point, ...]:
     """The points of ``hint`` that can start this problem's touch-set search.
 
     Raises on what cannot be a hint (not a :class:`~planner.touchset.Point`, an unknown
@@ -451,7 +455,7 @@ def _hard_candidates(problem: Problem, hint: tuple[Point, ...] = (),
 
 
 def solve_problem(problem: Problem, *, partial: bool = True, separate: bool = True,
-                  hint=None, local_search: bool = True) -> Plan:
+                  hint: Iterable[Point] | None = None, local_search: bool = True) -> Plan:
     """Plan for a validated :class:`Problem` (see :func:`plan`); ``partial=False`` skips
     the search over shorter stretches (:func:`_partial`), ``separate=False`` the separating
     plan when safety is lost at ``t0`` (:func:`_separating`).

@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner import candidates as cd
 from planner.feasibility import check_many
@@ -33,14 +34,17 @@ from planner.plans import Plan
 from primitives import kernels
 from primitives import pieces as pc
 from primitives.arcs import Cubic
+from primitives.trajectory import Trajectory
 from primitives.validation import finite_array
 
 __all__ = ["plan_many"]
 
 
-def plan_many(p0, v0, *, t0, centres: Sequence, params: Params,
-              neighbours: Sequence[Sequence] | None = None, horizon=None,
-              terminals=None, local_search: bool = True) -> list[Plan]:
+def plan_many(p0: ArrayLike, v0: ArrayLike, *, t0: float, centres: Sequence[Trajectory],
+              params: Params, neighbours: Sequence[Sequence[Trajectory]] | None = None,
+              horizon: float | None = None,
+              terminals: tuple[ArrayLike, ArrayLike] | None = None,
+              local_search: bool = True) -> list[Plan]:
     """Plan N boids at ``t0`` (the batched form of :func:`planner.plan`).
 
     Parameters

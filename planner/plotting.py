@@ -29,9 +29,12 @@ for a 2-D result, ``"x-y"`` for a 3-D one).
 from __future__ import annotations
 
 import numbers
+import os
 import pathlib
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner.flock.result import FlockResult
 from planner.metrics import (
@@ -40,6 +43,9 @@ from planner.metrics import (
     polarization,
     task_constraint,
 )
+
+if TYPE_CHECKING:  # matplotlib is imported on use
+    from matplotlib.figure import Figure
 
 __all__ = [
     "MAX_FRAMES",
@@ -123,7 +129,7 @@ def _instants(result: FlockResult, instants, count: int) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # trajectories
 # ---------------------------------------------------------------------------------------
-def trajectories_data(result: FlockResult, *, instants=None, count: int = 3,
+def trajectories_data(result: FlockResult, *, instants: ArrayLike | None = None, count: int = 3,
                       R: float | None = None) -> dict:
     """The arrays :func:`plot_trajectories` draws.
 
@@ -162,8 +168,9 @@ def trajectories_data(result: FlockResult, *, instants=None, count: int = 3,
             "projection": _projection(res)}
 
 
-def plot_trajectories(result: FlockResult, path=None, *, instants=None, count: int = 3,
-                      R: float | None = None, dpi: int = 100):
+def plot_trajectories(result: FlockResult, path: str | os.PathLike[str] | None = None, *,
+                      instants: ArrayLike | None = None, count: int = 3,
+                      R: float | None = None, dpi: int = 100) -> Figure:
     """Paths of all boids, discs of radius R to scale and k-NN links at a few instants.
 
     Parameters
@@ -249,8 +256,9 @@ def timeseries_data(result: FlockResult, *, R: float | None = None,
             "largest_g": g.max(axis=1), "cumulative_energy": energy}
 
 
-def plot_timeseries(result: FlockResult, path=None, *, R: float | None = None,
-                    D: float | None = None, dpi: int = 100):
+def plot_timeseries(result: FlockResult, path: str | os.PathLike[str] | None = None, *,
+                    R: float | None = None, D: float | None = None, dpi: int = 100
+                    ) -> Figure:
     """Polarization, smallest distance / 2R, largest g_i and cumulative energy (4 panels).
 
     Returns
@@ -318,8 +326,8 @@ def animation_data(result: FlockResult, *, max_frames: int = MAX_FRAMES,
             "projection": _projection(res)}
 
 
-def animate(result: FlockResult, path, *, max_frames: int = MAX_FRAMES, dpi: int = GIF_DPI,
-            fps: int = 12, R: float | None = None) -> pathlib.Path:
+def animate(result: FlockResult, path: str | os.PathLike[str], *, max_frames: int = MAX_FRAMES,
+            dpi: int = GIF_DPI, fps: int = 12, R: float | None = None) -> pathlib.Path:
     """Write an animated GIF of the flock (discs of radius R to scale).
 
     Parameters

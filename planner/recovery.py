@@ -53,6 +53,7 @@ from planner.tolerances import (
     TASK_ATOL,
 )
 from planner.touchset import TERMINAL_KINDS, plan_touch_set, plan_with_sides, terminal_points
+from primitives import pieces as pc
 
 __all__ = ["plan_slack", "integral", "recovery", "relaxed"]
 
@@ -67,7 +68,7 @@ def _unrecovered(problem: Problem):
     return cand, ts.check, 0.5 * problem.params.alpha * integral(problem, ts.pieces)
 
 
-def integral(problem: Problem, pieces) -> float:
+def integral(problem: Problem, pieces: pc.Pieces) -> float:
     """Exact ``integral of max(g, 0) dt`` of a polynomial plan (m^2 s)."""
     return slack_integral(problem, pieces)
 

@@ -36,6 +36,7 @@ from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner.baselines._limits import (
     QP_FEASIBILITY_ATOL,
@@ -125,7 +126,7 @@ def candidate_active_sets(n_rows: int, n_vars: int, n_ring: int = 0) -> tuple[np
     return _active_sets(n_rows - n_ring, n_ring, n_vars)
 
 
-def min_norm_qp(G, h, *, n_ring: int = 0) -> SmallQPResult:
+def min_norm_qp(G: ArrayLike, h: ArrayLike, *, n_ring: int = 0) -> SmallQPResult:
     """Solve ``min |x|^2 s.t. G x <= h`` exactly for a batch of small problems.
 
     Parameters

@@ -33,6 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner.baselines._limits import clip_controls
 from planner.tolerances import LIMIT_RTOL
@@ -107,8 +108,8 @@ def _applied(v: np.ndarray, u: np.ndarray, dt: float, v_max: float | None,
     return u1, v_end
 
 
-def applied_controls(velocities, controls, dt: float, *, v_max: float | None = None,
-                     u_max: float | None = None) -> np.ndarray:
+def applied_controls(velocities: ArrayLike, controls: ArrayLike, dt: float, *,
+                     v_max: float | None = None, u_max: float | None = None) -> np.ndarray:
     """The control a zero-order-hold step actually applies, given the limits.
 
     Parameters
@@ -132,8 +133,8 @@ def applied_controls(velocities, controls, dt: float, *, v_max: float | None = N
     return _applied(v, u, dt, v_max, u_max)[0]
 
 
-def zoh_step(positions, velocities, controls, dt: float, *, v_max: float | None = None,
-             u_max: float | None = None) -> ZOHStep:
+def zoh_step(positions: ArrayLike, velocities: ArrayLike, controls: ArrayLike, dt: float, *,
+             v_max: float | None = None, u_max: float | None = None) -> ZOHStep:
     """Advance a whole flock by one exact zero-order-hold step.
 
     Parameters
@@ -161,7 +162,8 @@ def zoh_step(positions, velocities, controls, dt: float, *, v_max: float | None 
     return ZOHStep(_readonly(p_end), _readonly(v_end), _readonly(u1), _readonly(energy), dt)
 
 
-def zoh_coefficients(positions, velocities, controls, dt: float, *, v_max: float | None = None,
+def zoh_coefficients(positions: ArrayLike, velocities: ArrayLike, controls: ArrayLike,
+                     dt: float, *, v_max: float | None = None,
                      u_max: float | None = None) -> np.ndarray:
     """The motion of one zero-order-hold step as polynomials in local time ``tau``.
 

@@ -746,7 +746,9 @@ def _run_planning_with(config, controller, rec: _Recorder, p, v, tick, workers):
     return motions, eng.slack_total
 
 
-def simulate(config: FlockConfig, *, progress: bool = False, controller=None) -> FlockResult:
+def simulate(config: FlockConfig, *, progress: bool | Callable[[int, int], object] = False,
+             controller: PlanningController | ReactiveController | None = None
+             ) -> FlockResult:
     """Simulate a flock.
 
     Parameters

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -54,7 +55,7 @@ def _order_row(i: int, cand: np.ndarray, pts: np.ndarray, k: int) -> tuple[np.nd
     return cand[order[:k]], float(d2[order[k - 1]])
 
 
-def knn(positions, k: int) -> np.ndarray:
+def knn(positions: ArrayLike, k: int) -> np.ndarray:
     """Indices of the k nearest other boids of every boid.
 
     Parameters
@@ -109,7 +110,7 @@ def knn(positions, k: int) -> np.ndarray:
     return out
 
 
-def neighbourhood_centres(positions, neighbours) -> np.ndarray:
+def neighbourhood_centres(positions: ArrayLike, neighbours: ArrayLike) -> np.ndarray:
     """Neighbourhood centres c_i = (1/k) sum_{j in N_i} p_j.
 
     Parameters
@@ -166,7 +167,7 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def neighbourhood_switches(old, new) -> NeighbourhoodSwitches:
+def neighbourhood_switches(old: ArrayLike, new: ArrayLike) -> NeighbourhoodSwitches:
     """Which boids changed neighbourhood between two rounds, and how.
 
     Parameters
@@ -189,7 +190,7 @@ def neighbourhood_switches(old, new) -> NeighbourhoodSwitches:
     return NeighbourhoodSwitches(_readonly(boids), entering, leaving, _readonly(changed))
 
 
-def knn_graph(neighbours, *, symmetric: bool = True) -> csr_matrix:
+def knn_graph(neighbours: ArrayLike, *, symmetric: bool = True) -> csr_matrix:
     """Adjacency matrix of the k-NN graph.
 
     Parameters
@@ -215,7 +216,7 @@ def knn_graph(neighbours, *, symmetric: bool = True) -> csr_matrix:
     return graph
 
 
-def greedy_colouring(neighbours, order=None) -> np.ndarray:
+def greedy_colouring(neighbours: ArrayLike, order: ArrayLike | None = None) -> np.ndarray:
     """Greedy colouring of the symmetrised k-NN graph.
 
     Boids are visited in priority ``order``; each gets the smallest colour that none of its
@@ -259,7 +260,7 @@ def greedy_colouring(neighbours, order=None) -> np.ndarray:
     return colours
 
 
-def colour_classes(colours) -> list[np.ndarray]:
+def colour_classes(colours: ArrayLike) -> list[np.ndarray]:
     """Boids of every colour, colour 0 first (the sequential planning order).
 
     Parameters
@@ -282,7 +283,7 @@ def colour_classes(colours) -> list[np.ndarray]:
     return [np.nonzero(col == c)[0] for c in range(int(col.max()) + 1) if np.any(col == c)]
 
 
-def largest_component_size(neighbours) -> int | np.ndarray:
+def largest_component_size(neighbours: ArrayLike) -> int | np.ndarray:
     """Size of the largest connected component of the undirected k-NN graph.
 
     Parameters

@@ -9,6 +9,7 @@ gives a time series ``(T,)``.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from primitives.validation import points
@@ -30,7 +31,7 @@ def _scalar_or_series(x: np.ndarray):
     return float(x) if np.ndim(x) == 0 else x
 
 
-def polarization(velocities):
+def polarization(velocities: ArrayLike) -> float | np.ndarray:
     """Polarization ``|(1/N) sum_i v_i / |v_i||``.
 
     Parameters
@@ -47,7 +48,8 @@ def polarization(velocities):
     return _scalar_or_series(np.linalg.norm(_unit(v).mean(axis=-2), axis=-1))
 
 
-def velocity_correlation(velocities, *, connected: bool = False):
+def velocity_correlation(velocities: ArrayLike, *, connected: bool = False
+                         ) -> float | np.ndarray:
     """Mean pairwise velocity correlation.
 
     With ``connected=False`` (default) this is the velocity-correlation order parameter of
@@ -84,7 +86,7 @@ def velocity_correlation(velocities, *, connected: bool = False):
     return _scalar_or_series((total - self_terms) / (n * (n - 1)))
 
 
-def velocity_dispersion(velocities):
+def velocity_dispersion(velocities: ArrayLike) -> float | np.ndarray:
     """Velocity dispersion ``(1/N) sum_i |v_i - v_mean|^2`` (m^2/s^2).
 
     Parameters
@@ -100,7 +102,7 @@ def velocity_dispersion(velocities):
     return _scalar_or_series(np.mean(np.sum(dev**2, axis=-1), axis=-1))
 
 
-def speed_spread(velocities):
+def speed_spread(velocities: ArrayLike) -> float | np.ndarray:
     """Spread of the speeds, ``max_i |v_i| - min_i |v_i|`` (m/s).
 
     Parameters
@@ -115,7 +117,7 @@ def speed_spread(velocities):
     return _scalar_or_series(s.max(axis=-1) - s.min(axis=-1))
 
 
-def nearest_distance(positions):
+def nearest_distance(positions: ArrayLike) -> float | np.ndarray:
     """Smallest pairwise distance at each sample (KD-tree, O(N log N) per sample).
 
     This is the sampled value; :func:`exact_contacts` gives the exact minimum along the

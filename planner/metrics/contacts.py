@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from primitives import pieces as pc
@@ -184,7 +185,8 @@ def _pair_window(mi: pc.Pieces, mj: pc.Pieces, a: float, b: float, level: float 
     return float(np.sqrt(max(best, 0.0))), float(best_t), below
 
 
-def exact_contacts(motions: Sequence[pc.Pieces], R: float, *, windows=None,
+def exact_contacts(motions: Sequence[pc.Pieces], R: float, *,
+                   windows: int | ArrayLike | None = None,
                    atol: float = CONTACT_ATOL) -> ContactReport:
     """Exact smallest pairwise distance and every collision along polynomial motions.
 

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from planner.flock.neighbourhoods import largest_component_size, neighbourhood_centres
@@ -30,7 +31,7 @@ __all__ = ["task_constraint", "task_violation", "connectivity", "energy_per_boid
            "cumulative_energy", "flock_radius", "compute_metrics"]
 
 
-def task_constraint(positions, neighbours, D: float) -> np.ndarray:
+def task_constraint(positions: ArrayLike, neighbours: ArrayLike, D: float) -> np.ndarray:
     """Task-constraint values g_i = |p_i - c_i|^2 - D^2 at the samples.
 
     Parameters
@@ -51,7 +52,7 @@ def task_constraint(positions, neighbours, D: float) -> np.ndarray:
     return np.sum((p - c) ** 2, axis=-1) - D**2
 
 
-def task_violation(g, *, atol: float = FEASIBILITY_ATOL) -> tuple[np.ndarray, float]:
+def task_violation(g: ArrayLike, *, atol: float = FEASIBILITY_ATOL) -> tuple[np.ndarray, float]:
     """Largest g_i over the boids at each sample and the violated fraction of boid-time.
 
     Parameters
@@ -72,7 +73,7 @@ def task_violation(g, *, atol: float = FEASIBILITY_ATOL) -> tuple[np.ndarray, fl
     return g.max(axis=1), float(np.mean(g > atol))
 
 
-def connectivity(neighbours) -> np.ndarray:
+def connectivity(neighbours: ArrayLike) -> np.ndarray:
     """Largest connected component of the undirected k-NN graph at each sample.
 
     Parameters
@@ -115,7 +116,7 @@ def energy_per_boid(motions: Sequence[pc.Pieces]) -> np.ndarray:
                      for b, c in mots])
 
 
-def cumulative_energy(motions: Sequence[pc.Pieces], times) -> np.ndarray:
+def cumulative_energy(motions: Sequence[pc.Pieces], times: ArrayLike) -> np.ndarray:
     """Exact energy ``1/2 * integral_{t0}^{t} |u|^2`` spent by every boid up to ``times``.
 
     Parameters
@@ -141,7 +142,7 @@ def cumulative_energy(motions: Sequence[pc.Pieces], times) -> np.ndarray:
     return out
 
 
-def flock_radius(positions):
+def flock_radius(positions: ArrayLike) -> float | np.ndarray:
     """Radius of the smallest circle enclosing the flock (shapely, planar).
 
     Parameters
@@ -166,9 +167,11 @@ def _floats(x) -> list[float]:
     return [float(v) for v in np.asarray(x, dtype=float).ravel()]
 
 
-def compute_metrics(times, positions, velocities, neighbours, *, R: float, D: float,
-                    motions: Sequence[pc.Pieces] | None = None, energy=None,
-                    slack_cost=None) -> dict:
+def compute_metrics(times: ArrayLike, positions: ArrayLike, velocities: ArrayLike,
+                    neighbours: ArrayLike, *, R: float, D: float,
+                    motions: Sequence[pc.Pieces] | None = None,
+                    energy: ArrayLike | None = None,
+                    slack_cost: float | ArrayLike | None = None) -> dict:
     """All flock metrics of one recording as a JSON-serialisable dict.
 
     Parameters
