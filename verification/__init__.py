@@ -11,10 +11,14 @@ cross-check), :mod:`~verification.switching` (exact k-NN schedules and centre ju
 (``python -m verification --profile ci|thorough --out DIR``).
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 __all__ = ["main"]
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Run the claims and write the report (see :func:`verification.runner.main`)."""
     from .runner import main as _main
 

@@ -45,14 +45,15 @@ __all__ = [
 At = pex.At
 
 
-def min_distance(a: Trajectory, b: Trajectory, ta=None, tb=None) -> At:
+def min_distance(a: Trajectory, b: Trajectory, ta: float | None = None,
+                 tb: float | None = None) -> At:
     """Smallest ``|a(t) - b(t)|`` on ``[ta, tb]`` (default: the common interval) and when."""
     lo, _ = pex.distance_squared_extrema(a, b, ta, tb)
     return At(float(np.sqrt(max(lo.value, 0.0))), lo.time)
 
 
-def closest_approach(plan: Trajectory, others: Sequence[Trajectory], ta=None,
-                     tb=None) -> tuple[At, int]:
+def closest_approach(plan: Trajectory, others: Sequence[Trajectory], ta: float | None = None,
+                     tb: float | None = None) -> tuple[At, int]:
     """Smallest distance from ``plan`` to any of ``others`` and when, with the index.
 
     Returns ``(At(inf, nan), -1)`` when ``others`` is empty.
@@ -65,8 +66,8 @@ def closest_approach(plan: Trajectory, others: Sequence[Trajectory], ta=None,
     return best, who
 
 
-def safety_margin(plan: Trajectory, others: Sequence[Trajectory], R: float, ta=None,
-                  tb=None) -> tuple[float, float, int]:
+def safety_margin(plan: Trajectory, others: Sequence[Trajectory], R: float,
+                  ta: float | None = None, tb: float | None = None) -> tuple[float, float, int]:
     """Smallest ``|p - p_j|^2 - 4 R^2`` along ``plan`` over every other boid, exactly.
 
     Returns
@@ -114,8 +115,8 @@ def g_and_rate(p: Trajectory, centre: Trajectory, D: float, t: float) -> tuple[f
     return float(s @ s - D * D), float(2.0 * s @ ds)
 
 
-def relative_motion(a: Trajectory, b: Trajectory, ta=None, tb=None) -> tuple[np.ndarray,
-                                                                              np.ndarray]:
+def relative_motion(a: Trajectory, b: Trajectory, ta: float | None = None,
+                    tb: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Pieces of ``a - b`` on the merged breakpoints: ``breaks (M+1,)``, ``coeffs (M, m+1, d)``."""
     breaks, ca, cb = pex.merged_pieces(a, b, ta, tb)
     return breaks, ca - cb
@@ -155,8 +156,8 @@ def _sample(a: Trajectory, b: Trajectory, samples: int, ta, tb):
     return xy, h_max * h_max / 8.0 * acc
 
 
-def shapely_min_distance(a: Trajectory, b: Trajectory, *, samples: int = 2000, ta=None,
-                         tb=None) -> ShapelyEstimate:
+def shapely_min_distance(a: Trajectory, b: Trajectory, *, samples: int = 2000,
+                         ta: float | None = None, tb: float | None = None) -> ShapelyEstimate:
     """Smallest ``|a - b|`` from shapely: distance of the origin to the sampled relative path."""
     xy, bound = _sample(a, b, samples, ta, tb)
     if xy.shape[1] != 2:
@@ -167,8 +168,8 @@ def shapely_min_distance(a: Trajectory, b: Trajectory, *, samples: int = 2000, t
     return ShapelyEstimate(float(shapely.distance(origin, line)), vert, bound)
 
 
-def shapely_max_offset(p: Trajectory, centre: Trajectory, *, samples: int = 2000, ta=None,
-                       tb=None) -> ShapelyEstimate:
+def shapely_max_offset(p: Trajectory, centre: Trajectory, *, samples: int = 2000,
+                       ta: float | None = None, tb: float | None = None) -> ShapelyEstimate:
     """Largest ``|p - c|`` from shapely: Hausdorff distance of the origin to the sampled path.
 
     ``disc.contains(path)`` with ``disc = origin.buffer(D)`` is then ``value <= D``.

@@ -39,9 +39,12 @@ passed (e.g. another method's plan sampled on the grid).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize
 
 __all__ = ["OracleResult", "OracleError", "solve", "solve_with_error", "contact_kind",
@@ -134,9 +137,12 @@ def _mass(n: int, h: float) -> np.ndarray:
     return M
 
 
-def solve(p0, v0, horizon: float, centre, *, D: float, R: float = 1.0, neighbours=None,
-          v_max: float | None = None, u_max: float | None = None, terminal=None,
-          alpha: float | None = None, t0: float = 0.0, initial=None, maxiter: int = 400,
+def solve(p0: ArrayLike, v0: ArrayLike, horizon: float, centre: ArrayLike, *, D: float,
+          R: float = 1.0, neighbours: ArrayLike | None = None, v_max: float | None = None,
+          u_max: float | None = None,
+          terminal: tuple[ArrayLike | None, ArrayLike] | None = None,
+          alpha: float | None = None, t0: float = 0.0, initial: ArrayLike | None = None,
+          maxiter: int = 400,
           ftol: float = 1e-13) -> OracleResult:
     """Direct-transcription optimum on the grid given by the samples of ``centre``.
 
@@ -307,8 +313,10 @@ def solve(p0, v0, horizon: float, centre, *, D: float, R: float = 1.0, neighbour
                         f"{res.message} (max node violation {viol:.2e})")
 
 
-def solve_with_error(p0, v0, horizon: float, centre_fn, n: int = 48, *, neighbours_fn=None,
-                     **kw) -> OracleError:
+def solve_with_error(p0: ArrayLike, v0: ArrayLike, horizon: float,
+                     centre_fn: Callable[[np.ndarray], ArrayLike], n: int = 48, *,
+                     neighbours_fn: Callable[[np.ndarray], ArrayLike] | None = None,
+                     **kw: Any) -> OracleError:
     """Solve on ``n`` and ``2 n`` intervals; the error estimate is ``|E_n - E_2n|``.
 
     Parameters
@@ -354,7 +362,7 @@ def contact_kind(result: OracleResult, D: float, *, active_rtol: float = 1e-5,
 CONTACT_KINDS: tuple[str, ...] = ("none", "touch", "fixed", "slide")
 
 
-def safety_contact_kind(result: OracleResult, neighbours, R: float, *,
+def safety_contact_kind(result: OracleResult, neighbours: ArrayLike, R: float, *,
                         active_rtol: float = 1e-5, angle_atol: float = 0.02) -> str:
     """How the transcribed optimum meets the neighbours' ``2R`` discs: the strongest of the
     kinds of :func:`contact_kind` over the neighbours, each read off the offsets

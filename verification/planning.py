@@ -7,8 +7,9 @@ the independent optimum :mod:`verification.oracle`: it builds their arguments fr
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,11 +17,18 @@ from primitives.trajectory import Trajectory, mean_trajectory
 
 from .cases import FlockRun, PlanningCase
 
+if TYPE_CHECKING:  # the planner and the oracle are imported on use
+    from planner.flock.result import FlockResult
+    from planner.params import Params
+    from planner.plans import Plan
+
+    from .oracle import OracleError
+
 __all__ = ["plan_function", "params_class", "plan_case", "case_centre", "PlanController",
            "simulate_run", "oracle_for"]
 
 
-def plan_function():
+def plan_function() -> Callable[..., Plan]:
     """``planner.plan`` (the single-boid hybrid planner)."""
     import planner
 
@@ -30,7 +38,7 @@ def plan_function():
     return fn
 
 
-def params_class():
+def params_class() -> type[Params]:
     """``planner.Params``."""
     import planner
 
@@ -45,7 +53,7 @@ def case_centre(case: PlanningCase) -> Trajectory:
     return mean_trajectory(list(case.neighbours))
 
 
-def plan_case(case: PlanningCase):
+def plan_case(case: PlanningCase) -> Plan:
     """Plan a :class:`PlanningCase` with the library's planner; returns its ``Plan``."""
     params = params_class()(**case.params)
     return plan_function()(case.p0, case.v0, t0=case.t0, centre=case_centre(case),
@@ -58,12 +66,13 @@ class PlanController:
 
     params: Any
 
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon):
+    def plan(self, p0: np.ndarray, v0: np.ndarray, *, t0: float, centre: Trajectory,
+             neighbours: Sequence[Trajectory], horizon: float) -> Plan:
         return plan_function()(p0, v0, t0=t0, centre=centre, params=self.params,
                                neighbours=tuple(neighbours), horizon=horizon)
 
 
-def simulate_run(run: FlockRun):
+def simulate_run(run: FlockRun) -> FlockResult:
     """Simulate a :class:`FlockRun` with the library's flock loop and hybrid planner."""
     import planner
 
@@ -78,7 +87,7 @@ def simulate_run(run: FlockRun):
     return sim(cfg)
 
 
-def oracle_for(case: PlanningCase, *, n: int = 24):
+def oracle_for(case: PlanningCase, *, n: int = 24) -> OracleError:
     """The direct-transcription optimum of a case on ``n`` and ``2 n`` intervals."""
     from .oracle import solve_with_error
 

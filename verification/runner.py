@@ -21,11 +21,12 @@ import difflib
 import json
 import logging
 import math
+import os
 import pathlib
 import time
 import traceback
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -185,7 +186,7 @@ def run_claim(claim: Claim, profile: str | Profile = "ci", *, rng_seed: int | No
 
 
 def run(claims: Sequence[Claim], profile: str | Profile = "ci", *,
-        rng_seed: int | None = None, log=None,
+        rng_seed: int | None = None, log: Callable[[ClaimResult], object] | None = None,
         max_examples: int | None = None) -> list[ClaimResult]:
     """Run ``claims`` one after another; ``log(result)`` is called after each.
 
@@ -240,7 +241,7 @@ def _md_cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
 
-def write_report(results: Sequence[ClaimResult], out_dir, *, profile: str,
+def write_report(results: Sequence[ClaimResult], out_dir: str | os.PathLike[str], *, profile: str,
                  seconds: float) -> tuple[pathlib.Path, pathlib.Path]:
     """Write ``report.json`` (machine-readable) and ``report.md`` (a table) into ``out_dir``."""
     out = pathlib.Path(out_dir)

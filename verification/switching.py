@@ -12,7 +12,7 @@ represented: the claims speak of one-sided limits.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,8 +100,8 @@ def _window(trajs: Sequence[Trajectory], ta, tb) -> tuple[float, float]:
     return lo, hi
 
 
-def knn_schedule(trajectories: Sequence[Trajectory], boid: int, k: int, ta=None,
-                 tb=None) -> Schedule:
+def knn_schedule(trajectories: Sequence[Trajectory], boid: int, k: int,
+                 ta: float | None = None, tb: float | None = None) -> Schedule:
     """The exact k-NN schedule of ``boid`` among ``trajectories`` on ``[ta, tb]``.
 
     Parameters
@@ -166,7 +166,8 @@ def centre_segments(trajectories: Sequence[Trajectory], schedule: Schedule) -> l
     return out
 
 
-def definition2_sums(trajectories: Sequence[Trajectory], leaving, entering,
+def definition2_sums(trajectories: Sequence[Trajectory], leaving: Iterable[int],
+                     entering: Iterable[int],
                      t: float) -> tuple[np.ndarray, np.ndarray]:
     """``sum_P p - sum_O p`` and ``sum_P v - sum_O v`` at ``t`` (Definition 2's two sums)."""
     d = trajectories[0].dim

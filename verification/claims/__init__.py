@@ -6,6 +6,7 @@ order, each corrected statement right after the claim it corrects.
 
 from __future__ import annotations
 
+from ..claim import Claim
 from . import (
     ball,
     corollary1,
@@ -50,7 +51,7 @@ ALL_CLAIMS = (
 )
 
 
-def by_name(name: str):
+def by_name(name: str) -> Claim:
     """The claim called ``name``."""
     for c in ALL_CLAIMS:
         if c.name == name:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..cases import SwitchScene
 from ..switching import Switch, knn_schedule, switches
@@ -37,5 +38,5 @@ def constructed_switch(scene: SwitchScene, found: list[Switch]) -> Switch:
                          f"found {[(s.time, s.leaving, s.entering) for s in found]}")
 
 
-def vec(x) -> list[float]:
+def vec(x: ArrayLike) -> list[float]:
     return [float(v) for v in np.asarray(x).ravel()]

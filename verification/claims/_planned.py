@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from primitives import exact as pex
@@ -24,7 +26,9 @@ def jump_tolerance(traj: Trajectory) -> float:
     return CONTROL_JUMP_ATOL + CONTROL_JUMP_RTOL * control_scale(traj)
 
 
-def junction_report(traj: Trajectory, centre: Trajectory, D: float, others=(), R: float = 0.0):
+def junction_report(traj: Trajectory, centre: Trajectory, D: float,
+                    others: Sequence[Trajectory] = (), R: float = 0.0
+                    ) -> list[tuple[float, float, str, bool]]:
     """``(time, jump, kind_after, on_circle)`` for every junction of ``traj``.
 
     ``on_circle`` is true when the junction lies on the task circle (``|g| <= 1e-6 D^2``) or

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from planner.flock.neighbourhoods import knn
@@ -14,6 +17,9 @@ from ..strategies import coasting, consensus_flocks
 from ..switching import knn_schedule
 from ..tolerances import ACTIVE_ATOL, ORACLE_ATOL
 from ._common import vec
+
+if TYPE_CHECKING:  # the planner is looked up on use
+    from planner.plans import Plan
 
 __all__ = ["CLAIM", "check", "planner_plan"]
 
@@ -32,7 +38,7 @@ STATEMENT = (
     "neighbours has energy <= ORACLE_ATOL.")
 
 
-def planner_plan():
+def planner_plan() -> Callable[..., Plan] | None:
     """``planner.plan`` if the planner is installed, else ``None``."""
     import planner
 
