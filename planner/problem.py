@@ -10,6 +10,7 @@ it (:mod:`planner.touchset`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,8 +68,10 @@ class Problem:
     memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
-    def build(cls, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, parts, params: Params,
-              terminal=None, names=None) -> Problem:
+    def build(cls, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray,
+              parts: Sequence[tuple[np.ndarray, np.ndarray]], params: Params,
+              terminal: tuple[np.ndarray | None, np.ndarray] | None = None,
+              names: Sequence[str] | None = None) -> Problem:
         """Build from raw pieces ``parts = [centre, neighbour_0, ...]``, each
         ``(breaks, coeffs)`` (cut to the horizon and coasted past their ends here)."""
         grid, allc = pc.stack_on_grid(parts, t0, tf, names)
@@ -79,7 +82,8 @@ class Problem:
         return cls(t0, tf, p0, v0, pc.Pieces(grid, cg), params, terminal, grid, cg, ng, allc)
 
     def restricted(self, t0: float, tf: float, p0: np.ndarray, v0: np.ndarray, *,
-                   keep: list[int] | None = None, terminal=None) -> Problem:
+                   keep: list[int] | None = None,
+                   terminal: tuple[np.ndarray | None, np.ndarray] | None = None) -> Problem:
         """The same predictions on ``[t0, tf]`` (inside this horizon) from the state
         ``(p0, v0)``; with ``keep`` only those neighbours (indices into ``neighbours``)."""
         rows = range(self.refs.shape[0]) if keep is None else [0] + [1 + j for j in keep]

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kernels
 from . import polynomial as poly
@@ -80,15 +81,15 @@ class Arc:
     kind: ClassVar[str] = "arc"
 
     # -- public, validating ------------------------------------------------------------
-    def position(self, t) -> np.ndarray:
+    def position(self, t: ArrayLike) -> np.ndarray:
         """Position at ``t``: ``(d,)`` for scalar ``t``, ``(n, d)`` for ``t`` of shape ``(n,)``."""
         return self._eval(_times(t, self.t0, self.t1) - self.t0, 0)
 
-    def velocity(self, t) -> np.ndarray:
+    def velocity(self, t: ArrayLike) -> np.ndarray:
         """Velocity at ``t`` (shapes as :meth:`position`)."""
         return self._eval(_times(t, self.t0, self.t1) - self.t0, 1)
 
-    def control(self, t) -> np.ndarray:
+    def control(self, t: ArrayLike) -> np.ndarray:
         """Control (acceleration) at ``t`` (shapes as :meth:`position`)."""
         return self._eval(_times(t, self.t0, self.t1) - self.t0, 2)
 
@@ -190,7 +191,7 @@ class PolynomialArc(Arc):
     def _eval(self, tau, order):
         return poly.polyval(poly.polyder(self.coeffs, order), tau)
 
-    def polynomial_pieces(self):
+    def polynomial_pieces(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([self.t0, self.t1]), self.coeffs[None].copy()
 
     def _restrict(self, ta, tb):
@@ -265,7 +266,8 @@ class Cubic(PolynomialArc):
         pass
 
     @classmethod
-    def between(cls, t0, p0, v0, t1, p1, v1) -> Cubic:
+    def between(cls, t0: float, p0: ArrayLike, v0: ArrayLike, t1: float, p1: ArrayLike,
+                v1: ArrayLike) -> Cubic:
         """The energy-optimal cubic from ``(p0, v0)`` at ``t0`` to ``(p1, v1)`` at ``t1``.
 
         Closed form from :func:`primitives.symbolic.cubic_bvp`.

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kernels
 from . import polynomial as poly
@@ -168,7 +169,8 @@ class SlackArc(Arc):
         object.__setattr__(self, "centre_coeffs", readonly(coeffs))
 
     @classmethod
-    def between(cls, t0, t1, centre, alpha, p0, v0, p1, v1) -> SlackArc:
+    def between(cls, t0: float, t1: float, centre: Trajectory | Arc, alpha: float,
+                p0: ArrayLike, v0: ArrayLike, p1: ArrayLike, v1: ArrayLike) -> SlackArc:
         """The penalty arc from ``(p0, v0)`` at ``t0`` to ``(p1, v1)`` at ``t1``.
 
         Examples
@@ -191,7 +193,8 @@ class SlackArc(Arc):
         return self
 
     @classmethod
-    def free_end(cls, t0, t1, centre, alpha, p0, v0) -> SlackArc:
+    def free_end(cls, t0: float, t1: float, centre: Trajectory | Arc, alpha: float,
+                 p0: ArrayLike, v0: ArrayLike) -> SlackArc:
         """The penalty arc from ``(p0, v0)`` with a free terminal state: ``u = u' = 0`` at ``t1``
         (``lambda(t1) = 0``; the last arc of a horizon that ends outside the circle).
 
@@ -243,13 +246,13 @@ class SlackArc(Arc):
             out[m] = phi.T @ self.constants[k] + c
         return out[0] if scalar else out
 
-    def control_rate(self, t) -> np.ndarray:
+    def control_rate(self, t: ArrayLike) -> np.ndarray:
         """``u'`` (jerk) at ``t``: continuous along the arc; shapes as :meth:`position`."""
         from .arcs import _times
 
         return self._derivative(_times(t, self.t0, self.t1) - self.t0, 3)
 
-    def offset(self, t) -> np.ndarray:
+    def offset(self, t: ArrayLike) -> np.ndarray:
         """``s = p - c`` at ``t`` (shapes as :meth:`position`)."""
         from .arcs import _times
 
@@ -293,7 +296,7 @@ class SlackArc(Arc):
                       + float(np.sum(cc * h ** (kk + 1) / (kk + 1))))
         return 0.5 * total
 
-    def penalty(self, radius) -> float:
+    def penalty(self, radius: float) -> float:
         """Exact ``alpha/2 * integral (|s|^2 - D^2)`` with ``D = radius``."""
         radius = positive_scalar("radius", radius)
         total = 0.0
@@ -301,7 +304,7 @@ class SlackArc(Arc):
             total += float(np.einsum("jd,jk,kd->", K, G, K)) - radius**2 * h
         return 0.5 * self.alpha * total
 
-    def cost(self, radius) -> float:
+    def cost(self, radius: float) -> float:
         """``energy() + penalty(radius)``: the arc's share of Problem 1's cost."""
         return self.energy() + self.penalty(radius)
 

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import pieces as pc
 from .arcs import Arc, Coast, PolynomialArc, readonly
@@ -131,14 +132,14 @@ class Trajectory:
             out[m] = arc._eval(tt[m] - arc.t0, order)
         return out
 
-    def position(self, t) -> np.ndarray:
+    def position(self, t: ArrayLike) -> np.ndarray:
         """Position at ``t``: ``(d,)`` for scalar ``t``, ``(n, d)`` for ``(n,)``."""
         return self._eval(t, 0)
 
-    def velocity(self, t) -> np.ndarray:
+    def velocity(self, t: ArrayLike) -> np.ndarray:
         return self._eval(t, 1)
 
-    def control(self, t) -> np.ndarray:
+    def control(self, t: ArrayLike) -> np.ndarray:
         return self._eval(t, 2)
 
     # -- pieces and editing ------------------------------------------------------------
@@ -195,7 +196,7 @@ class Trajectory:
         return Trajectory(self.arcs + other.arcs)
 
     @classmethod
-    def coast(cls, t0: float, t1: float, p0, v0) -> Trajectory:
+    def coast(cls, t0: float, t1: float, p0: ArrayLike, v0: ArrayLike) -> Trajectory:
         """A single coasting arc.
 
         Examples

@@ -27,9 +27,10 @@ it, so that the controller and the simulation loop's zero-order-hold step agree 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from planner.baselines._limits import clip_controls
@@ -114,7 +115,7 @@ class BaselineController:
     SCENARIO_FIELDS: ClassVar[tuple[str, ...]] = ("R", "v_max", "u_max")
 
     @classmethod
-    def from_config(cls, config: Any, **params):
+    def from_config(cls, config: Any, **params: Any) -> Self:
         """The controller for a flock scenario, with the scenario's radius and limits.
 
         Parameters
@@ -183,7 +184,8 @@ class BaselineController:
         nb = neighbour_indices("neighbours", neighbours, p.shape[0], k_min=1, distinct=True)
         return p, v, nb
 
-    def control(self, positions, velocities, neighbours) -> np.ndarray:
+    def control(self, positions: ArrayLike, velocities: ArrayLike, neighbours: ArrayLike
+                ) -> np.ndarray:
         """The control of every boid for the current flock state.
 
         Parameters

@@ -86,6 +86,7 @@ from enum import IntEnum
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from planner.baselines._base import BaselineController
 from planner.baselines._limits import clip_controls
@@ -143,7 +144,7 @@ class CBFConstraints:
     kinds: tuple[str, ...]
     hard: np.ndarray
 
-    def residuals(self, u, delta) -> np.ndarray:
+    def residuals(self, u: ArrayLike, delta: ArrayLike) -> np.ndarray:
         """``A u + slack_coef * delta - b``, shape (N, m); ``<= 0`` where satisfied.
 
         Parameters
@@ -317,7 +318,8 @@ class CBFQP(BaselineController):
         w = 2.0 * float(np.max(np.linalg.norm(velocities, axis=-1), initial=0.0))
         return float((2.0 * w + np.sqrt(2.0 * w * w + lam * lam * rho * rho)) / lam)
 
-    def constraints(self, positions, velocities, neighbours) -> CBFConstraints:
+    def constraints(self, positions: ArrayLike, velocities: ArrayLike, neighbours: ArrayLike
+                    ) -> CBFConstraints:
         """The half-spaces every boid's QP is given (see :class:`CBFConstraints`).
 
         Parameters
@@ -336,7 +338,8 @@ class CBFQP(BaselineController):
                               _readonly(hard))
 
     # ---------------------------------------------------------------- solve
-    def solve(self, positions, velocities, neighbours) -> CBFQPSolution:
+    def solve(self, positions: ArrayLike, velocities: ArrayLike, neighbours: ArrayLike
+              ) -> CBFQPSolution:
         """Solve every boid's QP exactly.
 
         Parameters

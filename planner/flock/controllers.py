@@ -18,6 +18,8 @@ import numpy as np
 
 from planner.flock.config import TERMINALS
 from planner.hybrid import plan, prepare, solve_problem
+from planner.plans import Plan
+from planner.touchset import Point
 from primitives import pieces as pc
 from primitives.trajectory import Trajectory
 
@@ -103,7 +105,9 @@ class HybridPlanner:
             raise ValueError(f"terminal must be one of {', '.join(map(repr, TERMINALS))}, "
                              f"got {self.terminal!r}")
 
-    def plan(self, p0, v0, *, t0, centre, neighbours, horizon, hint=None):
+    def plan(self, p0: np.ndarray, v0: np.ndarray, *, t0: float, centre: Trajectory,
+             neighbours: Sequence[Trajectory], horizon: float,
+             hint: Sequence[Point] | None = None) -> Plan:
         neighbours = tuple(neighbours)
         hint = hint if self.warm_start else None
         if self.terminal == "centre-velocity":

@@ -25,6 +25,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import pathlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -267,7 +268,7 @@ class FlockResult:
             p = p.with_suffix("")
         return p.with_name(p.name + ".npz"), p.with_name(p.name + ".json")
 
-    def save(self, path) -> tuple[pathlib.Path, pathlib.Path]:
+    def save(self, path: str | os.PathLike[str]) -> tuple[pathlib.Path, pathlib.Path]:
         """Write ``<path>.npz`` (arrays) and ``<path>.json`` (config, metrics, events).
 
         A ``.npz`` or ``.json`` suffix on ``path`` is dropped first. Returns both paths.
@@ -287,7 +288,7 @@ class FlockResult:
         return npz, js
 
     @classmethod
-    def load(cls, path) -> FlockResult:
+    def load(cls, path: str | os.PathLike[str]) -> FlockResult:
         """Read a result written by :meth:`save` (same ``path`` convention)."""
         npz, js = cls._paths(path)
         doc = json.loads(js.read_text())

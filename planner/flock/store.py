@@ -262,7 +262,8 @@ class PlanStore:
             acc[:m] = np.maximum.accumulate(bound[::-1])[::-1]
         self.version[i] += 1
 
-    def states(self, t: float, rows: np.ndarray | None = None):
+    def states(self, t: float, rows: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and the ``|u|`` bound from ``t`` on, of boids ``rows``."""
         if rows is None:
             rows = np.arange(self.breaks.shape[0])
@@ -287,7 +288,8 @@ class PlanStore:
         """Exact largest speed of every boid on ``[lo, hi]`` along its plan: shape (N,)."""
         return self.windows(np.arange(self.breaks.shape[0]), lo, hi).max_speed()
 
-    def windows(self, rows: np.ndarray, lo, hi) -> Windows:
+    def windows(self, rows: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray
+                ) -> Windows:
         """The plans of boids ``rows`` cut to ``[lo, hi]``, at or after their start.
 
         ``lo`` and ``hi`` are floats or arrays of shape (G,), one interval per row.
