@@ -753,7 +753,8 @@ def _better(ts: TouchSet, best: TouchSet) -> bool:
     return ts.feasible and (not best.feasible or ts.energy < best.energy)
 
 
-def search_sides(problem: Problem, first: TouchSet, touched: dict, initial=(), *,
+def search_sides(problem: Problem, first: TouchSet, touched: dict,
+                 initial: tuple[Point, ...] = (), *,
                  task_from: float | None = None, use_task: bool = True
                  ) -> tuple[TouchSet, dict[int, np.ndarray]]:
     """The cheapest feasible plan found over pass-side assignments, and its sides.

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from primitives.validation import (
     optional_positive,
     positive_scalar,
 )
+
+if TYPE_CHECKING:  # imported where it is used, in FlockConfig.params
+    from planner.params import Params
 
 __all__ = [
     "POLICIES",
@@ -265,7 +269,7 @@ class FlockConfig:
         """The sample step actually used (``dt`` or its default)."""
         return self.dt if self.dt is not None else self.replan_period / SAMPLES_PER_REPLAN
 
-    def params(self):
+    def params(self) -> Params:
         """The planner's :class:`planner.params.Params` for this scenario."""
         from planner.params import Params
 
