@@ -9,12 +9,14 @@ at a point from the representer responses without building the plan.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from planner import dual
 from planner.feasibility import check
+from planner.plans import ConstraintSummary
 from planner.points import Point
 from planner.problem import Problem
 from planner.tolerances import (
@@ -170,7 +172,8 @@ def _solve_key(points, mu0, nu0, radius_scale: float):
     warm = None if mu0 is None else (mu0.tobytes(), nu0.tobytes())
     return radius_scale, pts, warm
 
-def solve(problem: Problem, points, warm: dict | None, radius_scale: float = 1.0) -> Solved:
+def solve(problem: Problem, points: Sequence[Point], warm: dict | None,
+          radius_scale: float = 1.0) -> Solved:
     mu0, nu0 = _warm_vectors(points, warm)
     memo = _solved_memo(problem)
     key = _solve_key(points, mu0, nu0, radius_scale)
@@ -188,7 +191,8 @@ def solve(problem: Problem, points, warm: dict | None, radius_scale: float = 1.0
     memo[key] = s
     return s
 
-def built(problem: Problem, s: Solved, task_from: float | None):
+def built(problem: Problem, s: Solved, task_from: float | None
+          ) -> tuple[pc.Pieces, tuple[Cubic, ...], ConstraintSummary]:
     """``(pieces, arcs, check)`` of the plan of ``s``, made once per solve (and check)."""
     if s.built is None:
         s.built = _build(problem, s)
@@ -204,7 +208,7 @@ def _build(problem: Problem, s: Solved):
         return pc.Pieces(np.array([problem.t0, problem.tf]), arc.coeffs[None]), (arc,)
     return dual.build_pieces(problem.t0, problem.tf, problem.p0, problem.v0, s.f, s.sol.lam)
 
-def point_key(p: Point):
+def point_key(p: Point) -> tuple:
     return (p.kind, p.neighbour, round(p.time, 12), p.left)
 
 def multipliers(s: Solved) -> list[float]:

@@ -10,11 +10,13 @@ refinement.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 
 from planner.finite import Solved, carried, multipliers, residual, solve
+from planner.points import Point
 from planner.problem import Problem
 from planner.tolerances import (
     DIP_SAMPLES,
@@ -54,7 +56,8 @@ def _tangent_tol(problem: Problem, kind: str) -> float:
         scale = prm.v_max**2 if kind == "speed" and prm.v_max else 1.0
     return TANGENT_RESIDUAL_RTOL * scale / problem.horizon
 
-def owner(problem: Problem, s: Solved, pieces, mults, kind, j, t_star) -> int | None:
+def owner(problem: Problem, s: Solved, pieces: pc.Pieces, mults: Sequence[float], kind: str,
+          j: int, t_star: float) -> int | None:
     """The active point of the same constraint whose tangency the violation reveals.
 
     That is the nearest active point of the constraint with no other one in between (a
@@ -113,8 +116,8 @@ def _moved(problem: Problem, pieces: pc.Pieces, points, k: int, t: float) -> lis
             out[i] = replace(p, time=t)
     return out
 
-def refine(problem: Problem, pieces: pc.Pieces, points, k: int, t_star: float, warm: dict,
-            bounds: tuple[float, float], fa: float) -> list:
+def refine(problem: Problem, pieces: pc.Pieces, points: Sequence[Point], k: int, t_star: float,
+           warm: dict, bounds: tuple[float, float], fa: float) -> list:
     """Move point ``k`` onto the tangency of its constraint (bracketed secant, Illinois);
     ``pieces`` is the current plan (a moved safety point is re-linearised on it)."""
     lo_b, hi_b = bounds
