@@ -3,8 +3,12 @@ neighbourhoods, the plan store and the result.
 
 * :mod:`planner.flock.config` -- :class:`~planner.flock.config.FlockConfig` and the seeded
   initial flock;
-* :mod:`planner.flock.loop` -- :func:`~planner.flock.loop.simulate`, the decentralised MPC
-  loop (events, colour batches, horizon checks, workers) and the reactive loop;
+* :mod:`planner.flock.loop` -- :func:`~planner.flock.loop.simulate`: the decentralised MPC
+  loop and the reactive loop;
+* :mod:`planner.flock.planning` -- the MPC engine: predictions, replans in colour batches,
+  horizon checks, predicted violations;
+* :mod:`planner.flock.recording` -- samples, sensing, the event log and the progress bar;
+* :mod:`planner.flock.workers` -- plans of one batch made in worker processes;
 * :mod:`planner.flock.controllers` -- what the loop calls: the hybrid planner and the
   controller protocols;
 * :mod:`planner.flock.neighbourhoods` -- k-NN neighbourhoods, centres and switches;

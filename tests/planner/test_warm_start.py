@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from planner import FlockConfig
 from planner.flock import loop as F
+from planner.flock import workers
 from planner.flock.loop import simulate
 from planner.hybrid import HINT_KINDS, plan
 from planner.params import Params
@@ -229,13 +230,13 @@ def test_parallel_batches_give_the_same_flock(monkeypatch):
     cfg = FlockConfig(n=12, k=4, R=0.25, D=1.5, duration=2.0, seed=1)
     one = simulate(cfg)
     sent = []
-    real = F._Workers.imap
+    real = workers.Workers.imap
 
     def counted(self, calls):
         sent.append(len(calls))
         return real(self, calls)
 
-    monkeypatch.setattr(F._Workers, "imap", counted)
+    monkeypatch.setattr(workers.Workers, "imap", counted)
     two = simulate(dataclasses.replace(cfg, workers=2))
     assert sent and sum(sent) >= 12  # the pool planned whole batches
     assert np.array_equal(one.positions, two.positions)

@@ -12,6 +12,7 @@ import pytest
 
 from planner import FlockConfig, initial_flock
 from planner.flock import loop as F
+from planner.flock import planning
 from planner.flock.config import SAMPLES_PER_REPLAN
 from planner.flock.loop import simulate
 from planner.flock.neighbourhoods import knn, knn_graph
@@ -382,7 +383,7 @@ def test_horizon_check_trusts_the_controller_for_the_boids_it_was_given(monkeypa
     assert res.metrics["collisions"] >= 1
     # with no extra plan allowed, the conflicting plan is rejected like an infeasible one
     # and the boid keeps its previous plan (the initial coast)
-    monkeypatch.setattr(F, "HORIZON_ROUNDS", 0)
+    monkeypatch.setattr(planning, "HORIZON_ROUNDS", 0)
     ctrl = CoastPlanner()
     res = simulate(_head_on(), controller=ctrl)
     assert len([c for c in ctrl.calls if c["t0"] == 0.0 and c["p0"][0] == -3.0

@@ -21,9 +21,9 @@ def test_a_progress_callable_sees_every_step():
 
 
 def test_the_cost_estimate_is_logged_not_printed(caplog, capsys):
-    with caplog.at_level(logging.INFO, logger="planner.flock.loop"):
+    with caplog.at_level(logging.INFO, logger="planner.flock"):
         simulate(FlockConfig(n=4, k=2, duration=0.5), controller=_Still())
-    messages = [r.getMessage() for r in caplog.records if r.name == "planner.flock.loop"]
+    messages = [r.getMessage() for r in caplog.records if r.name.startswith("planner.flock")]
     assert messages[0] == "simulating 4 boids over 0.5 s: 4 steps of 0.125 s"
     assert any(m.startswith("first step took") and "expected wall time" in m
                for m in messages)
