@@ -319,6 +319,13 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         a = np.concatenate([a, np.zeros(a.shape[:-2] + (n - a.shape[-2], a.shape[-1]))], -2)
     if b.shape[-2] != n:
         b = np.concatenate([b, np.zeros(b.shape[:-2] + (n - b.shape[-2], b.shape[-1]))], -2)
+    return _products(a, b)
+
+
+def _products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``sum_i a_i b_j`` gathered on ``i + j``: the scalar polynomial ``a . b`` of two vector
+    pieces of one degree, shape (..., 2m + 1)."""
+    n = a.shape[-2]
     outer = a @ b.swapaxes(-1, -2)  # (..., n, n)
     return outer.reshape(outer.shape[:-2] + (n * n,)) @ _sqnorm_index(n)
 
@@ -340,9 +347,7 @@ def sqnorm(c: np.ndarray) -> np.ndarray:
     >>> sqnorm(np.array([[1.0, 0.0], [0.0, 1.0]]))       # |(1, t)|^2 = 1 + t^2
     array([1., 0., 1.])
     """
-    n = c.shape[-2]
-    outer = c @ c.swapaxes(-1, -2)  # (..., n, n)
-    return outer.reshape(c.shape[:-2] + (n * n,)) @ _sqnorm_index(n)
+    return _products(c, c)
 
 
 def locate(breaks: np.ndarray, t: ArrayLike) -> np.ndarray:

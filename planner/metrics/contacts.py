@@ -46,13 +46,7 @@ def _motions(motions: Sequence[pc.Pieces]) -> list[pc.Pieces]:
         except (TypeError, ValueError) as exc:
             raise TypeError(f"motions[{i}] must be a (breaks, coeffs) pair, got "
                             f"{type(item).__name__}") from exc
-        b = finite_array(f"motions[{i}] breaks", breaks, ndim=1)
-        c = finite_array(f"motions[{i}] coeffs", coeffs, ndim=3)
-        if b.shape[0] < 2 or c.shape[0] != b.shape[0] - 1 or c.shape[1] < 1:
-            raise ValueError(f"motions[{i}] must have breaks (M+1,) and coeffs (M, m+1, d), "
-                             f"got shapes {b.shape} and {c.shape}")
-        if np.any(np.diff(b) <= 0.0):
-            raise ValueError(f"motions[{i}] breaks must be strictly increasing, got {b.tolist()!r}")
+        b, c = pc.checked(breaks, coeffs, name=f"motions[{i}]")
         if dim is None:
             dim = c.shape[2]
         elif c.shape[2] != dim:
