@@ -18,7 +18,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ("primitives", "planner", "verification", "cdflock")
 #: Files whose ``@st.composite`` strategies are not checked.
-COMPOSITE_EXEMPT = {pathlib.Path("verification/strategies.py")}
+COMPOSITE_EXEMPT: set[pathlib.Path] = set()
 
 
 def _modules():

@@ -10,6 +10,8 @@ end in coasts, and velocity fields with equal speeds. Sizes follow the
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from hypothesis import strategies as st
 
@@ -17,7 +19,16 @@ from primitives.arcs import Coast, Cubic
 from primitives.junctions import cubic_to_velocity
 from primitives.trajectory import Trajectory
 
-from .cases import CoastScene, ConsensusFlock, Flock, SpeedField, SwitchScene, TaskFlock
+from .cases import (
+    CoastScene,
+    ConsensusFlock,
+    Flock,
+    FlockRun,
+    PlanningCase,
+    SpeedField,
+    SwitchScene,
+    TaskFlock,
+)
 from .profiles import Profile
 
 __all__ = [
@@ -262,7 +273,8 @@ def _ring_members(draw, count: int, lo: float, hi: float):
 
 
 @st.composite
-def switch_scenes(draw, kinds=("symmetric", "half-symmetric", "single")) -> SwitchScene:
+def switch_scenes(draw, kinds: Sequence[str] = ("symmetric", "half-symmetric", "single")
+                  ) -> SwitchScene:
     """A k-NN switch of boid 0 placed at ``t = 0``, built exactly.
 
     Boid 0 sits at ``c0``. The leaving boids O and the entering boids P are all at the same
@@ -380,7 +392,7 @@ def random_motion_scenes(draw, profile: Profile) -> SwitchScene:
 
 
 @st.composite
-def boundary_scenes(draw, kinds=("chord", "generic")) -> SwitchScene:
+def boundary_scenes(draw, kinds: Sequence[str] = ("chord", "generic")) -> SwitchScene:
     """Boid 0 riding its task boundary (``|p - c| = D``, ``v = c'``) into a k-NN switch at 0.
 
     One neighbour leaves and one enters at ``t = 0`` at the same distance ``r`` (a tie);
@@ -460,7 +472,7 @@ def boundary_scenes(draw, kinds=("chord", "generic")) -> SwitchScene:
 
 
 @st.composite
-def coast_scenes(draw, kinds=("free", "matched")) -> CoastScene:
+def coast_scenes(draw, kinds: Sequence[str] = ("free", "matched")) -> CoastScene:
     """Lemma 3's hypotheses: boid coasting inside its circle, faster than its centre at 0.
 
     k neighbours each change velocity with constant control over ``[0, T_j]``
@@ -521,7 +533,8 @@ def coast_scenes(draw, kinds=("free", "matched")) -> CoastScene:
 
 
 @st.composite
-def speed_fields(draw, profile: Profile, kinds=("equal-speeds", "consensus")) -> SpeedField:
+def speed_fields(draw, profile: Profile,
+                 kinds: Sequence[str] = ("equal-speeds", "consensus")) -> SpeedField:
     """Velocities with ``|v_i| = |c_i'|`` for every boid on a connected fixed topology.
 
     ``equal-speeds``: k = 1, boids 0 and 1 each other's neighbour and every later boid's
@@ -570,7 +583,8 @@ def speed_fields(draw, profile: Profile, kinds=("equal-speeds", "consensus")) ->
 
 
 @st.composite
-def task_flocks(draw, profile: Profile, layouts=("grid", "chain", "ring", "clusters"),
+def task_flocks(draw, profile: Profile,
+                layouts: Sequence[str] = ("grid", "chain", "ring", "clusters"),
                 max_ring: int = 16) -> TaskFlock:
     """A safe flock and k (the check sets D so that every task constraint holds).
 
@@ -652,7 +666,7 @@ def consensus_flocks(draw, profile: Profile) -> ConsensusFlock:
 
 
 @st.composite
-def planning_cases(draw, kinds=("task", "safety", "limits")):
+def planning_cases(draw, kinds: Sequence[str] = ("task", "safety", "limits")) -> PlanningCase:
     """One boid's planning problem with every constraint satisfied at ``t0 = 0``.
 
     The boid and its k neighbours start on a jittered lattice (at least ``2R`` apart); the
@@ -692,8 +706,6 @@ def planning_cases(draw, kinds=("task", "safety", "limits")):
     ...
     >>> check()
     """
-    from .cases import PlanningCase
-
     kind = draw(st.sampled_from(list(kinds)))
     k = draw(st.integers(1, 3))
     R = draw(st.floats(0.05, 0.2))
@@ -740,7 +752,7 @@ def planning_cases(draw, kinds=("task", "safety", "limits")):
 
 
 @st.composite
-def fixed_flock_runs(draw, profile: Profile):
+def fixed_flock_runs(draw, profile: Profile) -> FlockRun:
     """A small flock with a fixed, connected k-NN topology, every constraint met at t = 0.
 
     Boids start on a jittered lattice (pairs at least ``2R`` apart), moving with a common
@@ -777,8 +789,6 @@ def fixed_flock_runs(draw, profile: Profile):
     >>> check()
     """
     from planner.flock.neighbourhoods import knn, neighbourhood_centres
-
-    from .cases import FlockRun
 
     n = draw(st.integers(3, max(3, profile.sim_boids)))
     k = draw(st.integers((n + 1) // 2, n - 1))
