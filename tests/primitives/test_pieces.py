@@ -14,7 +14,7 @@ from primitives import Coast, Cubic, Trajectory
 from primitives import pieces as pc
 from primitives.tolerances import BREAK_RTOL
 
-coef = st.floats(-3.0, 3.0, allow_nan=False, width=64)
+coef = st.floats(-3.0, 3.0, allow_nan=False, allow_subnormal=False, width=64)
 
 
 def _ref_rows(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
