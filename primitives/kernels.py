@@ -1,11 +1,14 @@
 """Numeric kernels generated from :mod:`primitives.symbolic`.
 
-Each kernel is produced once, on first use, by ``sympy.lambdify(..., cse=True)`` from the
-derivation that names it, and cached. Two back ends are generated for the hot closed forms:
-``numpy`` (vectorised over any leading axes, used for whole flocks) and ``math`` (plain
-floats, used on the scalar path where NumPy's per-call overhead would dominate). Results
-that are polynomial arithmetic on coefficient arrays (the junction polynomial) are generated
-as weight arrays with :func:`primitives.symbolic.polynomial_weights`.
+Each kernel is the source ``sympy.lambdify(..., cse=True)`` writes for the derivation that
+names it, generated ahead of time by ``python -m primitives.codegen`` into the checked-in
+module ``primitives/_generated.py`` (the table is :data:`primitives.codegen.KERNELS`; a test
+fails when the module is stale), so no SymPy runs on import or on a kernel's first call.
+Two back ends are generated for the hot closed forms: ``numpy`` (vectorised over any leading
+axes, used for whole flocks) and ``math`` (plain floats, used on the scalar path where
+NumPy's per-call overhead would dominate). Results that are polynomial arithmetic on
+coefficient arrays (the junction polynomial) are generated as weight constants with
+:func:`primitives.symbolic.polynomial_weights`.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import symbolic
+from . import _generated
 
 __all__ = [
     "cubic_bvp",
@@ -49,7 +52,7 @@ def cubic_bvp() -> Callable[..., Any]:
     >>> print(np.round(a, 4), np.round(b, 4))
     [-1.5  -2.25] [1.5  1.75]
     """
-    return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b"), backend="numpy")
+    return _generated.cubic_bvp
 
 
 @cache
@@ -63,7 +66,7 @@ def cubic_bvp_scalar() -> Callable[..., Any]:
     >>> round(a, 6), round(b, 6)
     (-1.5, 1.5)
     """
-    return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b"), backend="math")
+    return _generated.cubic_bvp_scalar
 
 
 @cache
@@ -79,7 +82,7 @@ def cubic_bvp_with_energy() -> Callable[..., Any]:
     >>> round(float(a), 6), round(float(b), 6), round(float(energy), 6)
     (-1.5, 1.5, 0.75)
     """
-    return symbolic.generate(symbolic.cubic_bvp(), ("T", "dp", "dv"), ("a", "b", "energy"))
+    return _generated.cubic_bvp_with_energy
 
 
 @cache
@@ -101,8 +104,7 @@ def cubic_bvp_weights() -> Callable[..., Any]:
     >>> round(a_dp * 1.0 + a_dv * 0.0, 6), round(b_dp * 1.0 + b_dv * 0.0, 6)
     (-1.5, 1.5)
     """
-    d = symbolic.cubic_bvp_weights()
-    return symbolic.generate(d, ("T",), tuple(d.result))
+    return _generated.cubic_bvp_weights
 
 
 @cache
@@ -115,7 +117,7 @@ def cubic_energy() -> Callable[..., Any]:
     >>> print(np.round(kernels.cubic_energy()(2.0, np.array([-1.5, 0.0]), np.array([1.5, 1.0])), 6))
     [0.75 1.  ]
     """
-    return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy")
+    return _generated.cubic_energy
 
 
 @cache
@@ -128,8 +130,7 @@ def cubic_energy_scalar() -> Callable[..., Any]:
     >>> round(kernels.cubic_energy_scalar()(2.0, -1.5, 1.5), 6)
     0.75
     """
-    return symbolic.generate(symbolic.unconstrained_arc(), ("T", "a", "b"), "energy",
-                             backend="math")
+    return _generated.cubic_energy_scalar
 
 
 @cache
@@ -143,7 +144,7 @@ def fixed_position_free_velocity() -> Callable[..., Any]:
     >>> round(float(a), 6), round(float(b), 6), round(float(b + a * 2.0), 12)
     (-0.375, 0.75, 0.0)
     """
-    return symbolic.generate(symbolic.fixed_position_free_velocity(), ("T", "dp"), ("a", "b"))
+    return _generated.fixed_position_free_velocity
 
 
 @cache
@@ -157,7 +158,7 @@ def free_position_fixed_velocity() -> Callable[..., Any]:
     >>> round(float(a), 6), round(float(b), 6)
     (0.0, 0.5)
     """
-    return symbolic.generate(symbolic.free_position_fixed_velocity(), ("T", "dv"), ("a", "b"))
+    return _generated.free_position_fixed_velocity
 
 
 @cache
@@ -171,8 +172,7 @@ def tracking_entry() -> Callable[..., Any]:
     >>> round(float(a), 4), round(float(b), 4), round(float(offset), 4)
     (0.2222, -0.6667, 1.0)
     """
-    return symbolic.generate(symbolic.tracking_entry(), ("T", "p0", "v0", "r", "dr", "ddr"),
-                             ("a", "b", "offset"))
+    return _generated.tracking_entry
 
 
 @cache
@@ -189,10 +189,8 @@ def tracking_entry_weights() -> tuple[np.ndarray, ...]:
     >>> w_p0.tolist(), w_v0.tolist(), w_r.tolist()
     ([1.0], [0.0, 0.3333333333333333], [-1.0])
     """
-    ws = symbolic.polynomial_weights(symbolic.tracking_entry(), "offset", "T",
-                                     ("p0", "v0", "r", "dr", "ddr"))
     out = []
-    for w in ws:
+    for w in _generated.TRACKING_ENTRY_WEIGHTS:
         a = np.array(w, dtype=float)
         a.setflags(write=False)
         out.append(a)
@@ -210,8 +208,7 @@ def terminal_touch() -> Callable[..., Any]:
     >>> print(np.round(offset, 6), round(float(multiplier), 6))
     [1. 0.] 1.5
     """
-    return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
-                             ("a", "b", "offset", "multiplier"))
+    return _generated.terminal_touch
 
 
 @cache
@@ -225,8 +222,7 @@ def terminal_touch_scalar() -> Callable[..., Any]:
     >>> round(a, 6), round(b, 6), round(offset, 6), round(multiplier, 6)
     (3.0, -3.0, 1.0, 1.5)
     """
-    return symbolic.generate(symbolic.terminal_touch(), ("T", "W", "Wn", "D"),
-                             ("a", "b", "offset", "multiplier"), backend="math")
+    return _generated.terminal_touch_scalar
 
 
 @cache
@@ -240,13 +236,10 @@ def quintic_hermite() -> Callable[..., Any]:
     >>> round(float(c3), 6), round(float(c4), 6), round(float(c5), 6)
     (10.0, -15.0, 6.0)
     """
-    return symbolic.generate(symbolic.quintic_hermite(), ("h", "p0", "v0", "u0", "p1", "v1", "u1"),
-                             ("c3", "c4", "c5"))
+    return _generated.quintic_hermite
 
 
-def _matrix_kernel(derivation, args, name):
-    f = symbolic.generate(derivation, args, name)
-
+def _matrix_kernel(f):
     def call(*a):
         return np.array(f(*a), dtype=float)
 
@@ -264,7 +257,7 @@ def slack_basis() -> Callable[..., Any]:
     >>> rows.shape
     (4, 4, 3)
     """
-    f = symbolic.generate(symbolic.slack_arc(), ("beta", "h", "sigma"), "derivatives")
+    f = _generated.slack_derivatives
 
     def call(beta, h, sigma):
         sigma = np.asarray(sigma, dtype=float)
@@ -288,8 +281,8 @@ def slack_boundary() -> Callable[..., Any]:
     >>> bool(np.allclose(G, G.T))
     True
     """
-    d = symbolic.slack_arc()
-    fs = [_matrix_kernel(d, ("beta", "h"), n) for n in ("M0", "Mh", "gram", "gram2")]
+    fs = [_matrix_kernel(f) for f in (_generated.slack_M0, _generated.slack_Mh,
+                                      _generated.slack_gram, _generated.slack_gram2)]
 
     def call(beta, h):
         return tuple(f(beta, h) for f in fs)
@@ -308,6 +301,4 @@ def saturated_integrals() -> Callable[..., Any]:
     >>> len(parts)
     4
     """
-    return symbolic.generate(symbolic.saturated_arc(), ("x", "h"),
-                             ("velocity_along", "velocity_across", "position_along",
-                              "position_across"))
+    return _generated.saturated_integrals
