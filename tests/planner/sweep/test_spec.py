@@ -1,0 +1,86 @@
+"""Sweep specs: the TOML and dict forms, the grid's runs, the keys and the validation."""
+
+import pytest
+
+from planner import FlockConfig
+from planner.sweep import SweepSpec, load_spec, run_key
+
+SPEC = """
+controller = "planner"
+[base]
+n = 8
+duration = 1.0
+[grid]
+alpha = [1.0, 10.0]
+seed = [0, 1]
+"""
+
+
+def test_toml_file_gives_the_product_of_the_grid(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text(SPEC)
+    spec = load_spec(path)
+    assert spec.name == "study"
+    assert spec.fields == ("controller", "alpha", "seed")
+    runs = spec.runs()
+    assert len(spec) == len(runs) == 4
+    assert [(r.point["alpha"], r.point["seed"]) for r in runs] == [
+        (1.0, 0), (1.0, 1), (10.0, 0), (10.0, 1)]
+    assert runs[1].config == {"n": 8, "duration": 1.0, "alpha": 1.0, "seed": 1}
+    assert all(r.controller == "planner" for r in runs)
+    FlockConfig(**runs[0].config)  # the fields are FlockConfig's
+
+
+def test_controller_list_is_the_outermost_axis():
+    spec = load_spec({"controller": ["planner", "reynolds", "cbf-qp"],
+                      "grid": {"seed": [0, 1]}})
+    assert [r.controller for r in spec.runs()] == ["planner"] * 2 + ["reynolds"] * 2 \
+        + ["cbf-qp"] * 2
+    in_grid = load_spec({"grid": {"controller": ["planner", "reynolds"], "seed": [0, 1]}})
+    assert [r.key for r in in_grid.runs()] == [r.key for r in spec.runs()[:4]]
+
+
+def test_keys_are_stable_distinct_and_depend_on_the_version():
+    runs = load_spec({"controller": ["planner", "reynolds"], "grid": {"seed": [0, 1]}}).runs()
+    keys = [r.key for r in runs]
+    assert len(set(keys)) == 4 and all(len(k) == 64 for k in keys)
+    assert keys == [r.key for r in load_spec({"controller": ["planner", "reynolds"],
+                                              "grid": {"seed": [0, 1]}}).runs()]
+    config = runs[0].config
+    assert run_key(config, "planner", "1.0") == run_key(dict(reversed(config.items())),
+                                                        "planner", "1.0")
+    assert run_key(config, "planner", "1.0") != run_key(config, "planner", "1.1")
+    assert run_key(config, "planner", "1.0") != run_key(config, "reynolds", "1.0")
+
+
+@pytest.mark.parametrize(("spec", "words"), [
+    ({"base": {"alpah": 1.0}}, ["'alpah'", "alpha", "duration"]),
+    ({"grid": {"sed": [0, 1]}}, ["'sed'", "seed"]),
+    ({"grid": {"initial": [None]}}, ["initial"]),
+    ({"controlers": "planner"}, ["'controlers'", "controller", "grid"]),
+    ({"controller": "boids"}, ["'boids'", "reynolds", "olfati-saber", "cbf-qp"]),
+    ({"controller": ["planner", "bogus"]}, ["'bogus'"]),
+    ({"grid": {"alpha": 10.0}}, ["grid.alpha", "list"]),
+    ({"grid": {"alpha": []}}, ["grid.alpha", "non-empty"]),
+    ({"grid": {"alpha": [1.0, 1.0]}}, ["grid.alpha", "repeats"]),
+    ({"base": {"seed": 1}, "grid": {"seed": [0, 1]}}, ["'seed'", "base", "grid"]),
+    ({"base": {"alpha": [1.0]}}, ["base.alpha"]),
+    ({"controller": "planner", "grid": {"controller": ["reynolds"]}}, ["controller"]),
+    ({"base": 3}, ["base"]),
+])
+def test_invalid_specs_name_what_is_wrong(spec, words):
+    with pytest.raises(ValueError) as info:
+        SweepSpec.from_dict(spec)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_bad_files_and_types(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        load_spec(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[grid\nalpha = 1")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_spec(bad)
+    with pytest.raises(TypeError, match="mapping"):
+        SweepSpec.from_dict([("grid", {})])
