@@ -75,7 +75,8 @@ def test_every_package_ships_py_typed(pkg):
 
 
 #: The command-line entry points: the only library modules that write to the terminal.
-CLI_MODULES = {"planner/cli.py", "verification/runner.py", "verification/__main__.py"}
+CLI_MODULES = {"planner/cli.py", "planner/sweep/cli.py", "verification/runner.py",
+               "verification/__main__.py"}
 
 
 @pytest.mark.parametrize(("pkg", "path"), list(_modules()), ids=lambda x: str(x))
