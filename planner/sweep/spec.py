@@ -10,7 +10,14 @@ A spec is a TOML file or a dict of the same shape::
     alpha = [1.0, 10.0]
     seed = [0, 1]
 
-Optional top-level keys: ``name`` and ``description`` (text, carried into the report).
+Optional top-level keys: ``name`` and ``description`` (text, carried into the report), and
+``[scenario.NAME]`` tables: named bundles of FlockConfig fields laid over ``base``, one more
+axis of the product (the column ``scenario``), for settings that are not one field::
+
+    [scenario.default]
+    [scenario.squeeze]
+    D = 0.6
+
 ``controller`` may also be a key of ``[grid]``. Field names are checked against
 :class:`planner.FlockConfig` when the spec is read; the values are checked by FlockConfig
 itself inside each run, so an invalid combination (``k >= n``) is a failed run with its
@@ -36,7 +43,8 @@ from typing import Any
 __all__ = ["SPEC_KEYS", "SweepSpec", "Run", "load_spec", "run_key", "config_fields"]
 
 #: Top-level keys a spec may have.
-SPEC_KEYS: tuple[str, ...] = ("name", "description", "controller", "base", "grid")
+SPEC_KEYS: tuple[str, ...] = ("name", "description", "controller", "base", "scenario",
+                               "grid")
 
 
 def config_fields() -> tuple[str, ...]:
@@ -106,7 +114,7 @@ class Run:
     config : dict
         FlockConfig keyword arguments (base fields with the grid point over them).
     point : dict
-        The grid point alone (``controller`` included), in grid order.
+        The grid point alone (``controller`` and ``scenario`` included), in grid order.
     """
 
     key: str
@@ -126,12 +134,15 @@ class SweepSpec:
     grid : dict of str to tuple
         Swept FlockConfig fields, in spec order; the sweep is their product.
     controllers : tuple of str
+    scenarios : dict of str to dict
+        Named field bundles laid over ``base`` (empty: no scenario axis).
     name, description : str
     """
 
     base: dict
     grid: dict
     controllers: tuple[str, ...]
+    scenarios: dict = dataclasses.field(default_factory=dict)
     name: str = "sweep"
     description: str = ""
 
@@ -189,35 +200,57 @@ class SweepSpec:
         controllers = tuple(_check_controller("controller", c) for c in controllers)
         if len(set(controllers)) != len(controllers):
             raise ValueError(f"controller repeats a name: {list(controllers)!r}")
+        scenarios_in = data.get("scenario", {})
+        if not isinstance(scenarios_in, Mapping):
+            raise ValueError(f"spec 'scenario' must be a table of tables, got {scenarios_in!r}")
+        scenarios = {}
+        for label, fields in scenarios_in.items():
+            if not isinstance(fields, Mapping):
+                raise ValueError(f"scenario.{label} must be a table, got {fields!r}")
+            scenarios[str(label)] = {}
+            for field, value in fields.items():
+                _check_field(f"spec scenario.{label}", field)
+                if field in grid:
+                    raise ValueError(f"field {field!r} is both in scenario.{label} and in "
+                                     "grid; give it once")
+                scenarios[str(label)][field] = _scalar(f"scenario.{label}.{field}", value)
         name = data.get("name", "sweep")
         description = data.get("description", "")
         for key, text in (("name", name), ("description", description)):
             if not isinstance(text, str):
                 raise ValueError(f"spec {key} must be text, got {text!r}")
-        return cls(base=base, grid=grid, controllers=controllers, name=name,
+        return cls(base=base, grid=grid, controllers=controllers, scenarios=scenarios, name=name,
                    description=description)
 
     @property
     def fields(self) -> tuple[str, ...]:
-        """The grid's columns: ``controller`` then the swept fields in spec order."""
-        return ("controller", *self.grid)
+        """The grid's columns: ``controller``, ``scenario`` (when there are scenarios), then
+        the swept fields in spec order."""
+        return ("controller", *(("scenario",) if self.scenarios else ()), *self.grid)
 
     def __len__(self) -> int:
-        count = len(self.controllers)
+        count = len(self.controllers) * max(1, len(self.scenarios))
         for values in self.grid.values():
             count *= len(values)
         return count
 
     def runs(self, version: str | None = None) -> list[Run]:
-        """Every run of the sweep, controllers outermost, then the grid in spec order."""
+        """Every run of the sweep: controllers outermost, then scenarios, then the grid in
+        spec order."""
         out = []
         names = list(self.grid)
+        scenarios = self.scenarios.items() if self.scenarios else [(None, {})]
         for controller in self.controllers:
-            for values in itertools.product(*(self.grid[n] for n in names)):
-                point = dict(zip(names, values, strict=True))
-                config = {**self.base, **point}
-                out.append(Run(key=run_key(config, controller, version), controller=controller,
-                               config=config, point={"controller": controller, **point}))
+            for label, fields in scenarios:
+                for values in itertools.product(*(self.grid[n] for n in names)):
+                    point = dict(zip(names, values, strict=True))
+                    config = {**self.base, **fields, **point}
+                    head = {"controller": controller}
+                    if label is not None:
+                        head["scenario"] = label
+                    out.append(Run(key=run_key(config, controller, version),
+                                   controller=controller, config=config,
+                                   point={**head, **point}))
         return out
 
 

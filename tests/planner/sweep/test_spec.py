@@ -84,3 +84,20 @@ def test_bad_files_and_types(tmp_path):
         load_spec(bad)
     with pytest.raises(TypeError, match="mapping"):
         SweepSpec.from_dict([("grid", {})])
+
+
+def test_scenarios_are_named_bundles_laid_over_base():
+    spec = load_spec({"base": {"n": 8, "D": 1.5}, "grid": {"seed": [0, 1]},
+                      "scenario": {"default": {}, "squeeze": {"D": 0.6, "k": 3}}})
+    assert spec.fields == ("controller", "scenario", "seed")
+    runs = spec.runs()
+    assert len(spec) == len(runs) == 4
+    assert [(r.point["scenario"], r.config["D"]) for r in runs] == [
+        ("default", 1.5), ("default", 1.5), ("squeeze", 0.6), ("squeeze", 0.6)]
+    assert runs[2].config == {"n": 8, "D": 0.6, "k": 3, "seed": 0}
+    with pytest.raises(ValueError, match="'Dee'"):
+        load_spec({"scenario": {"squeeze": {"Dee": 0.6}}})
+    with pytest.raises(ValueError, match="'seed' is both in scenario.a and in grid"):
+        load_spec({"scenario": {"a": {"seed": 1}}, "grid": {"seed": [0]}})
+    with pytest.raises(ValueError, match="scenario.a must be a table"):
+        load_spec({"scenario": {"a": 1}})
