@@ -116,6 +116,39 @@ def test_killing_a_worker_mid_sweep_still_writes_every_row_once(client, tmp_path
     assert killed[0] not in client.run(os.getpid).values()
 
 
+def test_a_run_that_exhausts_its_retries_is_an_error_row(tmp_path):
+    spec = {"controller": "planner", "base": {**BASE, "n": 6, "duration": 1.0},
+            "grid": {"seed": [0, 1, 2]}}
+    killed = []
+    with open_client(workers=1, retries=0) as client:
+        client.wait_for_workers(1, timeout=60)
+
+        def progress(done, total, row):
+            if not killed:
+                busy = [a for a, keys in client.processing().items() if keys]
+                pid = client.run(os.getpid)[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+
+        summary = run_sweep(spec, tmp_path, client=client, retries=0, progress=progress)
+    rows = read_table(tmp_path)
+    assert killed and len(rows) == 3 == summary.ok + summary.errors
+    assert len({r["key"] for r in rows}) == 3
+    lost = [r for r in rows if r["status"] == "error"]
+    assert lost and all("did not come back" in r["error"] for r in lost)
+    assert all(r["max_g"] == "" and r["wall_time"] == "" for r in lost)
+
+
+def test_parquet_copy_of_the_table(cube):
+    pq = pytest.importorskip("pyarrow.parquet", reason="runs.parquet needs pyarrow")
+    out, _ = cube
+    table = pq.read_table(out / "runs.parquet").to_pylist()
+    rows = read_table(out)
+    assert [r["key"] for r in table] == [r["key"] for r in rows]
+    assert [r["max_g"] for r in table] == [float(r["max_g"]) for r in rows]
+    assert [r["controller"] for r in table] == [r["controller"] for r in rows]
+
+
 def _free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -101,3 +101,19 @@ def test_scenarios_are_named_bundles_laid_over_base():
         load_spec({"scenario": {"a": {"seed": 1}}, "grid": {"seed": [0]}})
     with pytest.raises(ValueError, match="scenario.a must be a table"):
         load_spec({"scenario": {"a": 1}})
+
+
+def test_the_command_and_the_extra_are_registered():
+    import pathlib
+    import tomllib
+
+    from planner.sweep.cli import main
+
+    data = tomllib.loads((pathlib.Path(__file__).resolve().parents[3]
+                          / "pyproject.toml").read_text())["project"]
+    target = data["entry-points"]["cdflock.commands"]["sweep"]
+    module, _, name = target.partition(":")
+    assert getattr(__import__(module, fromlist=[name]), name) is main
+    extras = data["optional-dependencies"]
+    assert any(d.startswith("dask[distributed]") for d in extras["sweep"])
+    assert "cdflock[sweep]" in extras["dev"]
