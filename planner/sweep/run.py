@@ -83,6 +83,7 @@ def open_client(scheduler: str | None = None, *, workers: int | None = None,
     if address is not None:
         log.info("connecting to the scheduler at %s", address)
         with Client(address) as client:
+            log.info("dashboard at %s", client.dashboard_link)
             yield client
         return
     n = (os.cpu_count() or 1) if workers is None else _count("workers", workers, low=1)
