@@ -70,18 +70,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from .run import open_client, run_sweep
     from .spec import load_spec
+    from .store import RunStore
 
     try:
         spec = load_spec(args.spec)
-        runs = len(spec)
+        stored = RunStore(args.out, spec.fields).done
+        todo = sum(run.key not in stored for run in spec.runs())
         with open_client(args.scheduler, workers=args.workers, retries=args.retries) as client:
-            print(f"cdflock: sweep {spec.name!r} of {runs} runs; Dask dashboard at "
-                  f"{client.dashboard_link}", flush=True)
-            with tqdm(total=runs, unit="run", disable=args.quiet, file=sys.stderr) as bar:
+            print(f"cdflock: sweep {spec.name!r} of {len(spec)} runs, {todo} to run; Dask "
+                  f"dashboard at {client.dashboard_link}", flush=True)
+            with tqdm(total=todo, unit="run", disable=args.quiet, file=sys.stderr) as bar:
 
                 def progress(done: int, total: int, row: dict) -> None:
-                    if done == 1:  # the runs already stored are not counted
-                        bar.reset(total=total)
                     bar.update(1)
 
                 summary = run_sweep(spec, args.out, client=client, retries=args.retries,

@@ -215,7 +215,7 @@ def test_the_command_line(cube, client, tmp_path, capsys):
     assert main([str(spec), "--out", str(out), "--scheduler", address, "--quiet",
                  "--report"]) == 0
     printed = capsys.readouterr().out
-    assert "dashboard" in printed and "8 already stored" in printed
+    assert "0 to run; Dask dashboard at" in printed and "8 already stored" in printed
     assert (out / "report.md").is_file()
     assert main(["--report", str(out)]) == 0
     with pytest.raises(SystemExit):
