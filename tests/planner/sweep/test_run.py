@@ -19,6 +19,7 @@ from planner.flock.result import FlockResult  # noqa: E402
 from planner.sweep import load_spec, open_client, read_table, run_sweep  # noqa: E402
 from planner.sweep.cli import main  # noqa: E402
 from planner.sweep.report import report_table, write_report  # noqa: E402
+from planner.sweep.run import THREAD_VARIABLES  # noqa: E402
 from planner.sweep.store import WALL_COLUMNS  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
@@ -30,9 +31,11 @@ SPEC = {"name": "cube", "controller": ["planner", "reynolds"], "base": BASE,
 
 @pytest.fixture(scope="module")
 def client():
-    with open_client(workers=2, retries=1) as c:
-        c.wait_for_workers(2, timeout=60)
-        yield c
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv("DASK_SCHEDULER_ADDRESS", raising=False)  # a local cluster, whatever is set
+        with open_client(workers=2, retries=1) as c:
+            c.wait_for_workers(2, timeout=60)
+            yield c
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +63,14 @@ def test_a_2x2x2_sweep_writes_8_rows_and_the_results(cube):
         assert result.config["seed"] == int(row["seed"])
         assert float(row["max_g"]) == result.metrics["max_g"]
         assert float(row["energy_total"]) == result.metrics["energy_total"]
+
+
+def test_the_local_workers_run_one_thread_each(client):
+    info = client.scheduler_info(n_workers=-1)["workers"]
+    assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
+    variables = client.run(lambda: {v: os.environ.get(v) for v in THREAD_VARIABLES})
+    assert all(found == THREAD_VARIABLES for found in variables.values())
+    assert len(set(client.run(os.getpid).values()) | {os.getpid()}) == 3  # processes
 
 
 def test_rerunning_computes_nothing_new(cube, client):
@@ -116,10 +127,11 @@ def test_killing_a_worker_mid_sweep_still_writes_every_row_once(client, tmp_path
     assert killed[0] not in client.run(os.getpid).values()
 
 
-def test_a_run_that_exhausts_its_retries_is_an_error_row(tmp_path):
+def test_a_run_that_exhausts_its_retries_is_an_error_row(tmp_path, monkeypatch):
     spec = {"controller": "planner", "base": {**BASE, "n": 6, "duration": 1.0},
             "grid": {"seed": [0, 1, 2]}}
     killed = []
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
     with open_client(workers=1, retries=0) as client:
         client.wait_for_workers(1, timeout=60)
 

@@ -117,3 +117,13 @@ def test_the_command_and_the_extra_are_registered():
     extras = data["optional-dependencies"]
     assert any(d.startswith("dask[distributed]") for d in extras["sweep"])
     assert "cdflock[sweep]" in extras["dev"]
+
+
+def test_the_scheduler_comes_from_the_argument_then_the_environment(monkeypatch):
+    from planner.sweep.run import scheduler_address
+
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+    assert scheduler_address() is None
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://10.0.0.1:8786")
+    assert scheduler_address() == "tcp://10.0.0.1:8786"
+    assert scheduler_address("tcp://127.0.0.1:1") == "tcp://127.0.0.1:1"
