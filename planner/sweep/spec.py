@@ -25,7 +25,10 @@ traceback, not a failed sweep.
 
 Each run's key is the SHA-256 of the canonical JSON (sorted keys, no spaces) of its
 configuration, its controller and the library version: the same run under the same
-library has the same key on every machine.
+library has the same key on every machine. The configuration is the whole
+``FlockConfig(**fields).to_dict()`` (defaults filled in, numbers converted as FlockConfig
+converts them), so ``alpha = 10`` and an omitted ``alpha`` are the same run; a combination
+FlockConfig rejects is keyed by its fields as given.
 """
 
 from __future__ import annotations
@@ -248,10 +251,21 @@ class SweepSpec:
                     head = {"controller": controller}
                     if label is not None:
                         head["scenario"] = label
-                    out.append(Run(key=run_key(config, controller, version),
+                    out.append(Run(key=run_key(_resolved(config), controller, version),
                                    controller=controller, config=config,
                                    point={**head, **point}))
         return out
+
+
+def _resolved(fields: dict) -> dict:
+    """Every FlockConfig field of the run (defaults included), or ``fields`` as given when
+    FlockConfig rejects them (the run will fail with that error)."""
+    from planner.flock.config import FlockConfig
+
+    try:
+        return FlockConfig(**fields).to_dict()
+    except (TypeError, ValueError):
+        return dict(fields)
 
 
 def load_spec(spec: str | os.PathLike[str] | Mapping[str, Any] | SweepSpec) -> SweepSpec:

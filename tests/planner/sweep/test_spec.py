@@ -51,6 +51,12 @@ def test_keys_are_stable_distinct_and_depend_on_the_version():
                                                         "planner", "1.0")
     assert run_key(config, "planner", "1.0") != run_key(config, "planner", "1.1")
     assert run_key(config, "planner", "1.0") != run_key(config, "reynolds", "1.0")
+    # the whole configuration is keyed: a default given or omitted is the same run
+    explicit = load_spec({"base": {"alpha": 10}, "grid": {"seed": [0]}}).runs()[0]
+    omitted = load_spec({"grid": {"seed": [0]}}).runs()[0]
+    assert explicit.key == omitted.key
+    assert explicit.key == run_key(FlockConfig(seed=0).to_dict(), "planner")
+    assert load_spec({"grid": {"seed": [1]}}).runs()[0].key != omitted.key
 
 
 @pytest.mark.parametrize(("spec", "words"), [
