@@ -133,3 +133,17 @@ def test_the_scheduler_comes_from_the_argument_then_the_environment(monkeypatch)
     monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://10.0.0.1:8786")
     assert scheduler_address() == "tcp://10.0.0.1:8786"
     assert scheduler_address("tcp://127.0.0.1:1") == "tcp://127.0.0.1:1"
+
+
+STUDIES = {"demo": 8, "alpha": 20, "consensus": 72, "methods": 36}
+
+
+@pytest.mark.parametrize(("name", "runs"), sorted(STUDIES.items()))
+def test_the_shipped_study_specs_are_valid(name, runs):
+    import pathlib
+
+    spec = load_spec(pathlib.Path(__file__).resolve().parents[3] / "docs" / "studies"
+                     / f"{name}.toml")
+    assert spec.name == name and len(spec.runs()) == runs
+    for run in spec.runs():
+        FlockConfig(**run.config)  # every combination is a valid scenario
