@@ -276,7 +276,7 @@ def tracking_entries(t0: float, p0: ArrayLike, v0: ArrayLike, reference: Traject
     entries: list[TrackingEntry] = []
     last = -np.inf
     # the pieces in T = t - t0 and their junction polynomials |q(T)|^2, all at once
-    locals_ = poly.taylor_shifts(coeffs, t0 - np.asarray(breaks[:-1], dtype=float))
+    locals_ = pc.shift(coeffs, t0 - np.asarray(breaks[:-1], dtype=float))
     squares = _junction_squares(p0, v0, locals_)
     for k in range(coeffs.shape[0]):
         a, b = max(breaks[k], lo), min(breaks[k + 1], hi)

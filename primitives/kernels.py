@@ -41,7 +41,6 @@ __all__ = [
 ]
 
 
-@cache
 def cubic_bvp() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b)`` per axis, NumPy back end (broadcasts).
 
@@ -55,7 +54,6 @@ def cubic_bvp() -> Callable[..., Any]:
     return _generated.cubic_bvp
 
 
-@cache
 def cubic_bvp_scalar() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b)`` per axis on Python floats (``math`` back end).
 
@@ -69,7 +67,6 @@ def cubic_bvp_scalar() -> Callable[..., Any]:
     return _generated.cubic_bvp_scalar
 
 
-@cache
 def cubic_bvp_with_energy() -> Callable[..., Any]:
     """``(T, dp, dv) -> (a, b, energy)`` per axis, NumPy back end (one pass, shared terms).
 
@@ -85,7 +82,6 @@ def cubic_bvp_with_energy() -> Callable[..., Any]:
     return _generated.cubic_bvp_with_energy
 
 
-@cache
 def cubic_bvp_weights() -> Callable[..., Any]:
     """``T -> (a_dp, a_dv, b_dp, b_dv, energy_dp_dp, energy_dp_dv, energy_dv_dv)``, NumPy.
 
@@ -107,7 +103,6 @@ def cubic_bvp_weights() -> Callable[..., Any]:
     return _generated.cubic_bvp_weights
 
 
-@cache
 def cubic_energy() -> Callable[..., Any]:
     """``(T, a, b) -> 1/2 integral u**2`` per axis for ``u = b + a tau``, NumPy back end.
 
@@ -120,7 +115,6 @@ def cubic_energy() -> Callable[..., Any]:
     return _generated.cubic_energy
 
 
-@cache
 def cubic_energy_scalar() -> Callable[..., Any]:
     """:func:`cubic_energy` on Python floats, one axis per call (``math`` back end).
 
@@ -133,7 +127,6 @@ def cubic_energy_scalar() -> Callable[..., Any]:
     return _generated.cubic_energy_scalar
 
 
-@cache
 def fixed_position_free_velocity() -> Callable[..., Any]:
     """``(T, dp) -> (a, b)`` per axis: fixed end position, free end velocity (``u(tf) = 0``).
 
@@ -147,7 +140,6 @@ def fixed_position_free_velocity() -> Callable[..., Any]:
     return _generated.fixed_position_free_velocity
 
 
-@cache
 def free_position_fixed_velocity() -> Callable[..., Any]:
     """``(T, dv) -> (a, b)`` per axis: free end position, fixed end velocity (``a = 0``).
 
@@ -161,7 +153,6 @@ def free_position_fixed_velocity() -> Callable[..., Any]:
     return _generated.free_position_fixed_velocity
 
 
-@cache
 def tracking_entry() -> Callable[..., Any]:
     """``(T, p0, v0, r, rdot, rddot) -> (a, b, offset)`` per axis for a tracking-arc entry.
 
@@ -197,7 +188,6 @@ def tracking_entry_weights() -> tuple[np.ndarray, ...]:
     return tuple(out)
 
 
-@cache
 def terminal_touch() -> Callable[..., Any]:
     """``(T, W, Wn, D) -> (a, b, offset, multiplier)`` per axis, ``Wn = |W|``.
 
@@ -211,7 +201,6 @@ def terminal_touch() -> Callable[..., Any]:
     return _generated.terminal_touch
 
 
-@cache
 def terminal_touch_scalar() -> Callable[..., Any]:
     """:func:`terminal_touch` on Python floats, one axis per call (``math`` back end).
 
@@ -225,7 +214,6 @@ def terminal_touch_scalar() -> Callable[..., Any]:
     return _generated.terminal_touch_scalar
 
 
-@cache
 def quintic_hermite() -> Callable[..., Any]:
     """``(h, p0, v0, u0, p1, v1, u1) -> (c3, c4, c5)`` per axis, NumPy back end (broadcasts).
 
@@ -290,7 +278,6 @@ def slack_boundary() -> Callable[..., Any]:
     return call
 
 
-@cache
 def saturated_integrals() -> Callable[..., Any]:
     """``(x, h) -> (V_along, V_across, P_along, P_across)`` for ``h > 0`` (NumPy).
 

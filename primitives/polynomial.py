@@ -34,7 +34,6 @@ __all__ = [
     "polyval",
     "polyder",
     "taylor_shift",
-    "taylor_shifts",
     "dot",
     "real_roots",
     "real_roots_batch",
@@ -105,12 +104,6 @@ def taylor_shift(c: np.ndarray, h: float) -> np.ndarray:
     array([1., 2., 1.])
     """
     return _pc.shift(np.asarray(c, dtype=float)[None], np.array([float(h)]))[0]
-
-
-def taylor_shifts(c: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """:func:`taylor_shift` of many pieces at once: ``c (K, n, ...)`` re-expanded at
-    ``h (K,)``, piece by piece (:func:`primitives.pieces.shift`)."""
-    return _pc.shift(c, h)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from primitives import (
     terminal_touch,
     tracking_entries,
 )
+from primitives import pieces as pc
 from primitives import polynomial as poly
 from primitives.junctions import junction_polynomial
 from tests.primitives.test_strategies import centres, dims, plans, reals, unit_vectors, vectors
@@ -276,7 +277,7 @@ def test_batched_junction_polynomials_match_one_piece_at_a_time(n, seed):
     rng = np.random.default_rng(seed)
     coeffs = rng.normal(size=(4, n, 2))
     h = rng.uniform(-2.0, 2.0, size=4)
-    local = poly.taylor_shifts(coeffs, h)
+    local = pc.shift(coeffs, h)
     p0, v0 = rng.normal(size=2), rng.normal(size=2)
     squares = junctions._junction_squares(p0, v0, local)
     for k in range(4):
